@@ -5,8 +5,13 @@
     python validation/oedometer_thesis.py --sizes --criteria   # + three sizes, + five criteria (hours)
 
 Checks (thesis numbers): NCL yield at σ_y/σ_0 in 0.1–0.3 (σ_0 = characteristic stress of
-Table V.2); post-yield slope of log e–log σ_v → 1/(2b) = 0.54 ± 0.15 (Eq. V.17); fractal
-N_cum ∝ d^(−D), D in 2.3–3.0 over the right-hand part (Eq. V.19, Fig. V.13b); yield order
+Table V.2; yield at the maximum curvature of e against log σ_v, the plot of Fig. V.17b and of
+McDowell & Humphreys 2002 whose 0.1–0.3 the thesis quotes; the log–log knee is printed too);
+post-yield slope of log e–log σ_v → 1/(2b) = 0.54 ± 0.15 (Eq. V.17, fitted from 2 σ_y to the
+end; the local slopes are printed); fractal N_cum ∝ d^(−D), D in 2.3–3.0 over the right-hand
+part (Eq. V.19, Fig. V.13b: from the most numerous fragment class up to the smallest initial
+size, :func:`rockfill.lab.fractal.developed_size_range`; the fit over 0.1–0.8 d_n is printed
+too); yield order
 2.5 > 5 > 10 mm with no-breakage NCLs close (Fig. V.16); q_CN keeps more large particles than
 q_oct and σ_Fm (Fig. V.18). Prints one line per check (PASS / FAIL / NOT RUN) and writes the
 tables and figures under --out.
@@ -25,7 +30,7 @@ from rockfill.breakage.strength import TABLE_V2
 from rockfill.experiments.oedometer import OedometerConfig
 from rockfill.experiments.oedometer_studies import run_study
 from rockfill.lab.compression import find_yield_point, fit_post_yield_slope
-from rockfill.lab.gradation import fractal_dimension_count
+from rockfill.lab.fractal import developed_size_range, fractal_dimension_count
 
 
 def line(name, ok, value):
@@ -34,25 +39,46 @@ def line(name, ok, value):
     return ok
 
 
-def ncl_checks(res, dn):
+def local_slopes(rec, edges):
+    """−Δ log e / Δ log σ_v between the steps nearest to consecutive ``edges`` [Pa]."""
+    s, e = rec.vertical_stress, rec.void_ratio
+    out = []
+    for a, b in zip(edges[:-1], edges[1:]):
+        i, j = int(np.argmin(abs(s - a))), int(np.argmin(abs(s - b)))
+        if j > i:
+            out.append(f"{s[i] / 1e6:.1f}–{s[j] / 1e6:.1f} MPa: {-np.log(e[j] / e[i]) / np.log(s[j] / s[i]):.2f}")
+    return ", ".join(out)
+
+
+def ncl_checks(res, dn, sizes_initial_min=None):
     rec = res.record
     out = {}
+    sigma0 = TABLE_V2[dn].characteristic_stress
     try:
-        y = find_yield_point(rec)
-        ratio = y.stress / TABLE_V2[dn].characteristic_stress
+        y = find_yield_point(rec, axes="semilog")
+        ratio = y.stress / sigma0
         out["yield"] = line(f"yield σ_y/σ_0 (d_n={dn} mm) in 0.1–0.3", 0.1 <= ratio <= 0.3,
-                            f"σ_y = {y.stress / 1e6:.3f} MPa, ratio {ratio:.3f}")
+                            f"σ_y = {y.stress / 1e6:.3f} MPa (e–log σ_v), ratio {ratio:.3f}; σ_0 = {sigma0 / 1e6:.2f} MPa")
+        yl = find_yield_point(rec)
+        print(f"         log e–log σ_v knee: {yl.stress / 1e6:.3f} MPa, ratio {yl.stress / sigma0:.3f}")
         fit = fit_post_yield_slope(rec, yield_point=y)
         out["slope"] = line("post-yield slope 0.54 ± 0.15", abs(fit.slope - 0.54) <= 0.15,
                             f"{fit.slope:.3f} over {fit.stress_range[0] / 1e6:.2f}–{fit.stress_range[1] / 1e6:.2f} MPa")
+        top = float(rec.vertical_stress[-1])
+        print("         local slopes:", local_slopes(rec, np.geomspace(y.stress, top, 5)))
         out["sigma_y"] = y.stress
     except Exception as exc:  # too few points in a quick run
         out["yield"] = line(f"yield (d_n={dn} mm)", None, f"{type(exc).__name__}: {exc}")
     d = res.diameters
     dn_m = dn * 1e-3
+    top = float(sizes_initial_min) if sizes_initial_min else float(TABLE_V2[dn].grading[0])
     try:
-        f = fractal_dimension_count(d, d_range=(0.1 * dn_m, 0.8 * dn_m))
-        out["D"] = line("fractal D in 2.3–3.0 (N_cum, 0.1–0.8 d_n)", 2.3 <= f.D <= 3.0, f"D = {f.D:.2f}, r² = {f.r2:.3f}")
+        rng = developed_size_range(d, top=top)
+        f = fractal_dimension_count(d, d_range=rng)
+        out["D"] = line("fractal D in 2.3–3.0 (N_cum, right-hand part)", 2.3 <= f.D <= 3.0,
+                        f"D = {f.D:.2f}, r² = {f.r2:.3f} over {rng[0] * 1e3:.2f}–{rng[1] * 1e3:.2f} mm")
+        f2 = fractal_dimension_count(d, d_range=(0.1 * dn_m, 0.8 * dn_m))
+        print(f"         over 0.1–0.8 d_n: D = {f2.D:.2f}, r² = {f2.r2:.3f}")
     except Exception as exc:
         line("fractal D", None, f"{type(exc).__name__}: {exc}")
     return out

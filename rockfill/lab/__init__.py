@@ -11,7 +11,8 @@ module             what it holds
 ``crushing``       A1: crushing records, failure peak, σ_f = F_f/d² (Eq. IV.4)
 ``weibull``        A2: mean-rank LSQ (Eqs. IV.2-3), ASTM C1239 MLE, Anderson-Darling
 ``size_effect``    A3: size hardening σ0 = k σ_ref (d/d_ref)^b (Eq. IV.5), −3/m, −2/m
-``gradation``      A4: Gradation, D_x, C_u, C_c, fractal dimension (Eqs. III.6, V.19)
+``gradation``      A4: Gradation, D_x, C_u, C_c
+``fractal``        A4: fractal dimension by mass and by count (Eqs. III.6, V.18, V.19)
 ``breakage_indices`` A5: the seven breakage indices (Eqs. III.7, III.8, III.9)
 ``scaling``        A6: scalping, parallel, quadratic, replacement, hybrid
 ``density``        A7: relative density (Eq. II.2), λ (Eq. III.1), ρ_d(λ) (Eq. III.2)
@@ -34,10 +35,10 @@ from rockfill.lab.density import (
     dry_density, fit_density_lambda, grading_parameter, predict_dry_density, relative_density_from_dry_density,
     relative_density_from_void_ratio, target_dry_density, void_ratio,
 )
-from rockfill.lab.gradation import (
-    Gradation, curvature_coefficient, d_x, fractal_dimension_count, fractal_dimension_mass, fractal_gradation,
-    read_gradations, uniformity_coefficient,
+from rockfill.lab.fractal import (
+    FractalFit, developed_size_range, fractal_dimension_count, fractal_dimension_mass, fractal_gradation,
 )
+from rockfill.lab.gradation import Gradation, curvature_coefficient, d_x, read_gradations, uniformity_coefficient
 from rockfill.lab.scaling import (
     scale_gradation, scale_hybrid, scale_parallel, scale_quadratic, scale_replacement, scale_scalping,
 )

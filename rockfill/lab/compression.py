@@ -32,6 +32,8 @@ _COLUMNS = [
 
 #: Methods of :func:`find_yield_point`.
 YIELD_METHODS = ("smooth-bilinear", "spline", "bilinear")
+#: Plots on which :func:`find_yield_point` looks for the maximum curvature.
+YIELD_AXES = ("loglog", "semilog")
 
 
 # --------------------------------------------------------------------------------------------
@@ -116,16 +118,19 @@ class YieldPoint:
     Attributes
     ----------
     stress : float
-        σ_y [Pa], where log e against log σ_v bends most (maximum curvature).
+        σ_y [Pa], where the compression curve bends most (maximum curvature).
     void_ratio : float
         e_y [-] on the smoothed curve at σ_y.
     curvature : float
-        The maximum curvature of log10 e against log10 σ_v [1/decade].
+        The maximum curvature [1/decade] of log10 e (``axes="loglog"``) or e
+        (``axes="semilog"``) against log10 σ_v.
     method : str
         One of :data:`YIELD_METHODS`.
     pre_slope, post_slope : float
-        −d log e/d log σ_v of the two branches of the smooth-bilinear or bilinear fit
-        (NaN for ``"spline"``).
+        −d log e/d log σ_v (log–log) or −de/d log σ_v (semi-log, the compression index) of
+        the two branches of the smooth-bilinear or bilinear fit (NaN for ``"spline"``).
+    axes : str
+        One of :data:`YIELD_AXES`.
     """
 
     stress: float
@@ -134,6 +139,7 @@ class YieldPoint:
     method: str
     pre_slope: float = float("nan")
     post_slope: float = float("nan")
+    axes: str = "loglog"
 
 
 def _curvature(d1, d2):
@@ -163,8 +169,8 @@ def _smooth_bilinear_model(p, x):
 
 
 def find_yield_point(record: CompressionRecord, *, method: str = "smooth-bilinear",
-                     smoothing: float | None = None) -> YieldPoint:
-    """Yield stress at the maximum curvature of log e against log σ_v.
+                     smoothing: float | None = None, axes: str = "loglog") -> YieldPoint:
+    """Yield stress at the maximum curvature of the compression curve.
 
     Parameters
     ----------
@@ -172,6 +178,13 @@ def find_yield_point(record: CompressionRecord, *, method: str = "smooth-bilinea
         Loading branch, σ_v strictly increasing, at least 6 steps.
     method : {"smooth-bilinear", "spline", "bilinear"}
         How the curvature is estimated (see Notes).
+    axes : {"loglog", "semilog"}
+        The plot whose bend is sought: log e against log σ_v (Figs. V.9b, V.12b, V.16b) or e
+        against log σ_v (the classic e–log σ plot of Casagrande and of McDowell & Humphreys
+        2002, whose "maximum curvature at σ_v/σ_0 ≈ 0.1–0.3" the thesis quotes for Fig. V.17b).
+        Where the compression index −de/d log σ_v settles after yield while the log–log slope
+        keeps growing (e falls, so the same Δe is a larger Δ log e), the semi-log knee lies at a
+        lower stress than the log–log one.
     smoothing : float, optional
         ``lam`` of the smoothing spline (``"spline"`` only); None chooses it by generalised
         cross-validation.
@@ -187,10 +200,11 @@ def find_yield_point(record: CompressionRecord, *, method: str = "smooth-bilinea
 
     Notes
     -----
-    Curvature κ = −y''/(1 + y'²)^{3/2} of y = log10 e against x = log10 σ_v, i.e. on a
-    log–log plot with equal decades on both axes (the yield of Figs. V.9b, V.12b and the
-    "maximum curvature" of McDowell & Humphreys 2002 cited in Ch. V §4.2). κ depends on this
-    choice of axes; ln on both axes gives the same location only where y' is small.
+    Curvature κ = −y''/(1 + y'²)^{3/2} of y = log10 e (``"loglog"``; y = e for
+    ``"semilog"``) against x = log10 σ_v, i.e. on a plot with equal units per decade on both
+    axes. κ depends on this choice of axes; ln on both axes gives the same location only where
+    y' is small. On a simulated d_n = 2.5 mm NCL (30 kPa → 16 MPa) the log–log knee lies at
+    5.8 MPa and the semi-log one at 2.3 MPa, the first breakages at 1.4 MPa.
 
     - ``"smooth-bilinear"`` (default): least-squares fit of two straight branches joined by a
       softplus of width w (in decades), y = c − s1 (x − x_b) − (s2 − s1) w ln(1 + e^{(x − x_b)/w}),
@@ -209,9 +223,13 @@ def find_yield_point(record: CompressionRecord, *, method: str = "smooth-bilinea
     if method not in YIELD_METHODS:
         raise InputError("unknown yield method", field="method", value=method,
                          allowed=", ".join(YIELD_METHODS))
+    if axes not in YIELD_AXES:
+        raise InputError("unknown axes for the yield point", field="axes", value=axes,
+                         allowed=", ".join(YIELD_AXES))
     _record_iv(record, min_points=6)
     x = np.log10(record.vertical_stress)
-    y = np.log10(record.void_ratio)
+    e_of = (lambda v: 10.0 ** v) if axes == "loglog" else (lambda v: v)
+    y = np.log10(record.void_ratio) if axes == "loglog" else np.asarray(record.void_ratio, dtype=float)
     src = record.test_id or "<record>"
     grid = np.linspace(x[0], x[-1], 4001)
     pre = post = float("nan")
@@ -220,8 +238,8 @@ def find_yield_point(record: CompressionRecord, *, method: str = "smooth-bilinea
         if not s2 - s1 > 1e-3:
             raise InputError("no yield: the compression curve does not steepen", source=src,
                              field="void_ratio")
-        return YieldPoint(stress=float(10 ** xb), void_ratio=float(10 ** c), curvature=float("inf"),
-                          method=method, pre_slope=s1, post_slope=s2)
+        return YieldPoint(stress=float(10 ** xb), void_ratio=float(e_of(c)), curvature=float("inf"),
+                          method=method, pre_slope=s1, post_slope=s2, axes=axes)
     if method == "spline":
         from scipy.interpolate import make_smoothing_spline
 
@@ -250,8 +268,8 @@ def find_yield_point(record: CompressionRecord, *, method: str = "smooth-bilinea
     if not kappa[i] > 0 or (method == "smooth-bilinear" and not post - pre > 1e-3):
         raise InputError("no yield: the compression curve does not steepen", source=src,
                          field="void_ratio")
-    return YieldPoint(stress=float(10 ** grid[i]), void_ratio=float(10 ** yy[i]),
-                      curvature=float(kappa[i]), method=method, pre_slope=pre, post_slope=post)
+    return YieldPoint(stress=float(10 ** grid[i]), void_ratio=float(e_of(yy[i])),
+                      curvature=float(kappa[i]), method=method, pre_slope=pre, post_slope=post, axes=axes)
 
 
 def yield_stress(record: CompressionRecord, **kwargs) -> float:

@@ -81,6 +81,24 @@ def test_yield_tracks_sigma_y():
         assert yield_stress(rec) / sy == pytest.approx(1.0, abs=0.10)
 
 
+def test_semilog_yield_finds_the_e_log_sigma_knee():
+    # bilinear in e–log σ (compression index 0.05 then 0.5, knee at 2 MPa): the semi-log knee is
+    # found; on log–log axes the same curve keeps steepening (e falls), so its knee lies higher
+    s = np.geomspace(3e4, 1.6e7, 60)
+    x, xb = np.log10(s), np.log10(2e6)
+    e = 0.85 - 0.05 * (x - x[0]) - 0.45 * np.maximum(0.0, x - xb)
+    rec = CompressionRecord("semi", s, e)
+    semi = find_yield_point(rec, axes="semilog")
+    assert semi.axes == "semilog"
+    assert semi.stress / 2e6 == pytest.approx(1.0, abs=0.05)
+    assert semi.post_slope == pytest.approx(0.5, abs=0.02)
+    assert semi.void_ratio == pytest.approx(float(np.interp(np.log10(semi.stress), x, e)), abs=0.01)
+    assert find_yield_point(rec, axes="semilog", method="bilinear").stress / 2e6 == pytest.approx(1.0, abs=0.05)
+    assert find_yield_point(rec).stress > 1.2 * semi.stress
+    with pytest.raises(InputError, match="axes"):
+        find_yield_point(rec, axes="linear")
+
+
 def test_no_yield_on_a_straight_or_flattening_curve():
     s = np.geomspace(1e4, 1e7, 20)
     for e in (0.8 * (s / 1e4) ** -0.05, two_branch(s, s1=0.3, s2=0.02)):
