@@ -8,11 +8,22 @@ Prints steps/s, particle-steps/s and contact updates/s (touching contacts × ste
 clock) and contact updates per CPU-second (process CPU time of all threads, LAMMPS's
 measure; far less sensitive than wall clock to other jobs on a shared machine). With
 ``--repeat k`` each figure is the best of ``k`` runs of ``--steps`` steps, YADE's too.
-The pack is a jittered face-centred cubic lattice with radii overlapping their 12
-neighbours by about 1 %, in a box of planes whose top plane moves down (≈6 contacts per
-sphere, as a jammed pack). With YADE (``yade`` on PATH) the same spheres, walls, law and
-time step run in ``yade -n -x`` and the ratios are printed (contact updates per wall-clock
-second and per CPU-second; with ``-j 1`` YADE's process CPU time is its one thread's).
+Two scenes (``--scenes``), each in a box of planes whose top plane moves down:
+
+* ``fcc``: a jittered face-centred cubic lattice with radii overlapping their 12
+  neighbours by about 1 % (≈3.6 contacts per sphere after the warm-up, ≈6 per sphere
+  as it is compressed);
+* ``random``: the issue's scene, 10 000 spheres with radii uniform in ±20 %, placed at
+  random and compressed by rockfill itself (strain-controlled walls, friction 0.2 during
+  compaction) to porosity 0.38, ≈2.9 contacts per sphere; built once per seed and cached
+  in ``$TMPDIR/rockfill-bench/`` so that rockfill and YADE load the same spheres.
+
+With YADE (``yade`` on PATH) the same spheres, walls, law and time step run in
+``yade -n -x`` and the ratios are printed (contact updates per wall-clock second and per
+CPU-second; with ``-j 1`` YADE's process CPU time is its one thread's). Contacts are
+sphere–sphere plus sphere–wall for both codes (YADE's count of real interactions).
+On a machine shared with other jobs, compare the CPU-second figures, and give the load
+average printed with them.
 """
 
 from __future__ import annotations
@@ -45,16 +56,118 @@ def fcc_pack(n_target, seed=0, a=0.002):
     return pos, rad, m * c + 0.5 * a
 
 
-def build_scene(law_name, n, threads):
+def _rsa(n, box, rmin, rmax, rng):
+    """Random sequential addition of ``n`` non-overlapping spheres in ``[0, box]³`` (KD-tree, batched)."""
+    from scipy.spatial import cKDTree
+
+    pos = np.zeros((0, 3))
+    rad = np.zeros(0)
+    while rad.shape[0] < n:
+        k = 4 * (n - rad.shape[0]) + 16
+        r = rng.uniform(rmin, rmax, k)
+        x = rng.uniform(0.0, 1.0, (k, 3)) * (box - 2 * r[:, None]) + r[:, None]
+        ok = np.ones(k, bool)
+        if rad.shape[0]:
+            near = cKDTree(pos).query_ball_point(x, 2 * rmax)
+            for a, js in enumerate(near):
+                if js and np.any(np.linalg.norm(pos[js] - x[a], axis=1) < rad[js] + r[a]):
+                    ok[a] = False
+        x, r = x[ok], r[ok]
+        # greedy among the batch itself, in order
+        keep = []
+        t = cKDTree(x)
+        taken = np.zeros(x.shape[0], bool)
+        for a in range(x.shape[0]):
+            js = [b for b in t.query_ball_point(x[a], 2 * rmax) if taken[b]]
+            if js and np.any(np.linalg.norm(x[js] - x[a], axis=1) < r[js] + r[a]):
+                continue
+            taken[a] = True
+            keep.append(a)
+            if rad.shape[0] + len(keep) >= n:
+                break
+        pos = np.concatenate([pos, x[keep]])
+        rad = np.concatenate([rad, r[keep]])
+    return pos, rad
+
+
+def random_pack(n_target, seed=0, r_mean=0.001, spread=0.2, porosity=0.38, friction=0.2, cache_dir=None):
+    """Random polydisperse pack compressed by rockfill itself, cached to an ``.npz``.
+
+    Radii uniform in ``r_mean·(1 ± spread)``, placed at random (solid fraction 0.25) in a
+    cube of planes; the three upper planes move in at a constant strain rate, with friction
+    ``tan φ = friction`` during compaction, until the porosity of the box reaches
+    ``porosity``; the walls then stop and the pack relaxes. Returns ``pos, rad, lo, hi``
+    (the planes' final positions). Deterministic for a seed (thread-count independent).
+    """
+    cache_dir = cache_dir or os.path.join(tempfile.gettempdir(), "rockfill-bench")
+    os.makedirs(cache_dir, exist_ok=True)
+    f = os.path.join(cache_dir, f"random_pack_{n_target}_s{seed}_p{porosity:g}_f{friction:g}_v2.npz")
+    if os.path.exists(f):
+        d = np.load(f)
+        return d["pos"], d["rad"], d["lo"], d["hi"]
+    from rockfill.dem import LinearLaw, Material, Scene, plane
+
+    rng = np.random.default_rng(seed)
+    rmin, rmax = r_mean * (1 - spread), r_mean * (1 + spread)
+    vs = n_target * 4.0 / 3.0 * math.pi * r_mean ** 3 * (1 + spread ** 2)  # E[r³] of the uniform law
+    box = (vs / 0.25) ** (1 / 3)
+    pos, rad = _rsa(n_target, box, rmin, rmax, rng)
+    vs = float((4.0 / 3.0 * math.pi * rad ** 3).sum())
+    mat = Material(1e8, 0.3, 2600.0, friction_angle=math.atan(friction))
+    s = Scene([mat], LinearLaw(), damping=0.5, dt_safety=0.3, threads=1)
+    s.add_spheres(pos, rad)
+    for k in range(3):
+        e = np.eye(3)[k]
+        s.add_wall(plane(np.zeros(3), e))
+        s.add_wall(plane(box * e, -e))
+    rate = 0.5 / box  # [1/s]: the walls start at 0.5 m/s, far below the P-wave speed (196 m/s)
+
+    def phi(sc):
+        pt = sc.wall_arrays.point
+        v = np.prod([pt[2 * k + 1, k] - pt[2 * k, k] for k in range(3)])
+        return 1.0 - vs / v
+
+    for k in range(3):
+        s.set_wall_velocity(2 * k + 1, -rate * box * np.eye(3)[k])
+    while phi(s) > porosity:
+        s.run(200)
+        if s.step_count % 5000 == 0:
+            print(f"  compaction step {s.step_count}: porosity {phi(s):.3f}", flush=True)
+        pt = s.wall_arrays.point
+        for k in range(3):  # constant strain rate
+            s.set_wall_velocity(2 * k + 1, -rate * (pt[2 * k + 1, k] - pt[2 * k, k]) * np.eye(3)[k])
+    for k in range(3):
+        s.set_wall_velocity(2 * k + 1, (0.0, 0.0, 0.0))
+    s.run(3000)
+    pt = s.wall_arrays.point
+    lo = np.array([pt[2 * k, k] for k in range(3)])
+    hi = np.array([pt[2 * k + 1, k] for k in range(3)])
+    pos, rad = s.particles.pos.copy(), s.particles.radius.copy()
+    print(f"random pack: {rad.shape[0]} spheres, porosity {phi(s):.3f}, "
+          f"{int(s.pairs.real.sum()) / rad.shape[0]:.2f} contacts per sphere, {s.step_count} steps", flush=True)
+    np.savez(f + ".tmp.npz", pos=pos, rad=rad, lo=lo, hi=hi)
+    os.replace(f + ".tmp.npz", f)
+    return pos, rad, lo, hi
+
+
+#: Verlet skin / smallest radius per scene (scene.py's default is 0.3)
+SKIN_FACTOR = dict(fcc=0.3, random=0.3)
+
+
+def build_scene(law_name, n, threads, scene="fcc", skin_factor=None):
     from rockfill.dem import HertzMindlinLaw, LinearLaw, Material, Scene, plane
 
-    pos, rad, box = fcc_pack(n)
+    if scene == "random":
+        pos, rad, lo, hi = random_pack(n)
+    else:
+        pos, rad, box = fcc_pack(n)
+        lo = (pos - rad[:, None]).min(0)
+        hi = (pos + rad[:, None]).max(0)
     law = LinearLaw() if law_name == "linear" else HertzMindlinLaw()
     mat = Material(1e8, 0.3, 2600.0, friction_angle=math.radians(30))
-    s = Scene([mat], law, damping=0.3, dt_safety=0.3, threads=threads)
+    s = Scene([mat], law, damping=0.3, dt_safety=0.3, threads=threads,
+              skin_factor=skin_factor or SKIN_FACTOR[scene])
     s.add_spheres(pos, rad)
-    lo = (pos - rad[:, None]).min(0)
-    hi = (pos + rad[:, None]).max(0)
     for k in range(3):
         e = np.eye(3)[k]
         s.add_wall(plane(lo, e))
@@ -62,8 +175,8 @@ def build_scene(law_name, n, threads):
     return s, pos, rad, lo, hi
 
 
-def time_rockfill(law_name, n, threads, steps, repeat=1):
-    s, *_ = build_scene(law_name, n, threads)
+def time_rockfill(law_name, n, threads, steps, repeat=1, scene="fcc"):
+    s, *_ = build_scene(law_name, n, threads, scene)
     s.run(20)  # compile / warm up, first list build
     b0 = s.detector.builds
     wall = cpu = math.inf
@@ -72,10 +185,11 @@ def time_rockfill(law_name, n, threads, steps, repeat=1):
         s.run(steps)
         wall = min(wall, time.perf_counter() - t0)
         cpu = min(cpu, time.process_time() - c0)
-    nc = int(s.pairs.real.sum())
+    # sphere-sphere + sphere-wall, as YADE's count of real interactions
+    nc = int(s.pairs.real.sum()) + int(s.wall_pairs.real.sum())
     return dict(steps_per_s=steps / wall, particle_steps=s.particles.n * steps / wall,
-                contacts=nc, contact_updates=nc * steps / wall, cpu_contact_updates=nc * steps / cpu,
-                rebuilds=s.detector.builds - b0, dt=s.dt)
+                contacts=nc, sphere_contacts=int(s.pairs.real.sum()), contact_updates=nc * steps / wall,
+                cpu_contact_updates=nc * steps / cpu, rebuilds=s.detector.builds - b0, dt=s.dt)
 
 
 YADE_SCRIPT = r"""
@@ -126,11 +240,11 @@ sys.stdout.flush()
 """
 
 
-def time_yade(law_name, n, threads, steps, skin, dt, repeat=1):
+def time_yade(law_name, n, threads, steps, skin, dt, repeat=1, scene="fcc"):
     exe = shutil.which("yade")
     if exe is None:
         return None
-    _, pos, rad, lo, hi = build_scene(law_name, n, threads)
+    _, pos, rad, lo, hi = build_scene(law_name, n, threads, scene)
     with tempfile.TemporaryDirectory() as tmp:
         npz = os.path.join(tmp, "pack.npz")
         np.savez(npz, pos=pos, rad=rad, lo=lo, hi=hi)
@@ -159,31 +273,41 @@ def main(argv=None):
     ap.add_argument("--laws", default="linear,hertz")
     ap.add_argument("--no-yade", action="store_true")
     ap.add_argument("--repeat", type=int, default=1, help="best of this many timed runs")
+    ap.add_argument("--scenes", default="fcc,random", help="fcc (jittered lattice), random (porosity 0.38)")
+    ap.add_argument("--random-big", action="store_true", help="build the random pack for N > 50 000 too")
     a = ap.parse_args(argv)
     n = a.n or (100_000 if a.big else 10_000)
     steps = a.steps or (200 if n > 50_000 else 1000)
     import numba
 
-    print(f"rockfill DEM throughput: N≈{n}, {steps} steps, numba {numba.__version__}, "
-          f"{os.cpu_count()} CPUs")
-    print(f"{'engine':8} {'law':7} {'thr':>3} {'contacts':>9} {'steps/s':>9} {'Mpart-steps/s':>14} "
-          f"{'Mcontact-upd/s':>15} {'M/CPU-s':>8} {'rebuilds':>8}")
-    for law in a.laws.split(","):
-        for thr in (int(t) for t in a.threads.split(",")):
-            r = time_rockfill(law, n, thr, steps, a.repeat)
-            print(f"{'rockfill':8} {law:7} {thr:3d} {r['contacts']:9d} {r['steps_per_s']:9.1f} "
-                  f"{r['particle_steps'] / 1e6:14.2f} {r['contact_updates'] / 1e6:15.2f} "
-                  f"{r['cpu_contact_updates'] / 1e6:8.2f} {r['rebuilds']:8d}", flush=True)
-            if not a.no_yade:
-                s, *_ = build_scene(law, n, thr)
-                y = time_yade(law, n, thr, max(50, steps // 5), s.skin, r["dt"], a.repeat)
-                if y is not None:
-                    cpu = y.get("cpu_contact_updates", math.nan)
-                    print(f"{'yade':8} {law:7} {thr:3d} {y['contacts']:9d} {y['steps_per_s']:9.1f} "
-                          f"{y['steps_per_s'] * n / 1e6:14.2f} {y['contact_updates'] / 1e6:15.2f} "
-                          f"{cpu / 1e6:8.2f} {'-':>8}  ratio rockfill/yade (contact updates) = "
-                          f"{r['contact_updates'] / y['contact_updates']:.1f} wall, "
-                          f"{r['cpu_contact_updates'] / cpu:.1f} CPU", flush=True)
+    print(f"rockfill DEM throughput: N≈{n}, {steps} steps, numba {numba.__version__}, {os.cpu_count()} CPUs, "
+          f"load average {os.getloadavg()[0]:.2f}")
+    print("contacts: sphere-sphere + sphere-wall (YADE's real interactions); M/s: million contact updates per "
+          "wall-clock second; M/CPU-s: per process CPU second")
+    head = (f"{'scene':6} {'engine':8} {'law':7} {'thr':>3} {'contacts':>9} {'steps/s':>9} {'Mpart-st/s':>10} "
+            f"{'M/s':>7} {'M/CPU-s':>8} {'rebuilds':>8}")
+    for scene in a.scenes.split(","):
+        if scene == "random" and n > 50_000 and not a.random_big:
+            print(f"(random scene skipped for N={n}: building it takes minutes; --random-big to force)")
+            continue
+        print(head)
+        for law in a.laws.split(","):
+            for thr in (int(t) for t in a.threads.split(",")):
+                r = time_rockfill(law, n, thr, steps, a.repeat, scene)
+                print(f"{scene:6} {'rockfill':8} {law:7} {thr:3d} {r['contacts']:9d} {r['steps_per_s']:9.1f} "
+                      f"{r['particle_steps'] / 1e6:10.2f} {r['contact_updates'] / 1e6:7.2f} "
+                      f"{r['cpu_contact_updates'] / 1e6:8.2f} {r['rebuilds']:8d}", flush=True)
+                if not a.no_yade:
+                    s, *_ = build_scene(law, n, thr, scene)
+                    y = time_yade(law, n, thr, max(50, steps // 5), s.skin, r["dt"], a.repeat, scene)
+                    if y is not None:
+                        cpu = y.get("cpu_contact_updates", math.nan)
+                        print(f"{scene:6} {'yade':8} {law:7} {thr:3d} {y['contacts']:9d} {y['steps_per_s']:9.1f} "
+                              f"{y['steps_per_s'] * n / 1e6:10.2f} {y['contact_updates'] / 1e6:7.2f} "
+                              f"{cpu / 1e6:8.2f} {'-':>8}  ratio rockfill/yade = "
+                              f"{r['contact_updates'] / y['contact_updates']:.1f} wall, "
+                              f"{r['cpu_contact_updates'] / cpu:.1f} CPU", flush=True)
+    print(f"numba threading layer: {numba.threading_layer()}; load average at the end {os.getloadavg()[0]:.2f}")
 
 
 if __name__ == "__main__":

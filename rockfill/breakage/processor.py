@@ -17,23 +17,34 @@ Choices where the thesis gives no number (all in :class:`BreakageSettings`):
 
 * fragments start at radius ``R/2`` at ``c ± R/2 n`` (touching each other and the parent's
   surface), ``n`` the minor principal direction, and grow linearly in radius to
-  ``R·2^(−1/3)`` over ``expansion_steps`` = 100 reduced steps (10 normal steps of time);
+  ``R·2^(−1/3)`` over ``expansion_steps`` = 100 reduced steps (10 normal steps of time),
+  the radius updated every ``expansion_every`` steps (1 here; the oedometer uses 10);
   they take the parent's velocity plus ``ω × offset``, and new strengths for their size;
 * the unbalanced force ratio is YADE's ``unbalancedForce()``: mean resultant contact force on
   the spheres over the mean contact force; the dynamic state ends below 0.05;
 * walls (platens, cylinder) count in each sphere's stress and CN: a sphere pressed by a
-  platen and one neighbour is in the CN = 2 state of the single-particle test.
+  platen and one neighbour is in the CN = 2 state of the single-particle test;
+* with ``density_scaling`` the normal step is ``dt_target`` (default: the scene's step when
+  the processor is made) and every sphere whose own P-wave step is shorter gets a larger
+  inertial mass (:func:`rockfill.dem.resize.density_scaled_masses`); without it the
+  smallest fragment sets the step.
+
+Cost (600-sphere oedometer, one core): the dynamic and critical states run blocks of
+``detect_every`` steps per engine call; breakage and the unbalanced force are checked
+between blocks; one eigen-decomposition per sphere per check serves the criteria and the
+split axes. :class:`ProcessorReport` counts steps and wall time by state.
 """
 
 from __future__ import annotations
 
 import math
+import time as _time
 from dataclasses import dataclass, field
 
 import numpy as np
 
-from rockfill.breakage.criteria import CRITERIA, CriterionParams, detect_breakage, stress_state_from_tensors
-from rockfill.breakage.replacement import FRAGMENT_RATIO, expansion_radii, minor_principal_axis, split_particles
+from rockfill.breakage.criteria import CRITERIA, CriterionParams, StressState, detect_breakage
+from rockfill.breakage.replacement import FRAGMENT_RATIO, expansion_radii, split_particles
 from rockfill.breakage.strength import WeibullStrength
 from rockfill.dem.measure import compute_particle_stress, count_contacts, normal_force_magnitudes
 from rockfill.dem.resize import density_scaled_masses, resize_spheres
@@ -58,6 +69,16 @@ class BreakageSettings:
         Fewest contacts (walls included) for a sphere to break (2).
     expansion_steps : int
         Reduced time steps over which fragments grow to full size.
+    expansion_every : int
+        Reduced steps between two radius updates of the growing fragments (1: every step).
+        Each update re-mixes the contacts and rebuilds the engine's contact lists (about 15
+        normal steps of cost on a 600-sphere scene), so 10 makes the expansion about ten
+        times cheaper; the radii then follow the same linear schedule sampled every 10 steps.
+    expansion_time : float, optional
+        Duration of the expansion [s]; when given, the fragments grow over
+        ``ceil(expansion_time / reduced step)`` steps instead of ``expansion_steps``, so they
+        grow at the same rate whatever the time step (with a step set by the smallest
+        fragment, 100 steps are a shorter and more violent expansion as fragments shrink).
     initial_fraction : float
         Fragment radius at insertion over the parent radius (0.5).
     expansion_law : {"radius", "volume"}
@@ -85,6 +106,8 @@ class BreakageSettings:
     d_limit: float = 0.0
     min_cn: int = 2
     expansion_steps: int = 100
+    expansion_every: int = 1
+    expansion_time: float | None = None
     initial_fraction: float = 0.5
     expansion_law: str = "radius"
     dynamic_dt_factor: float = 0.1
@@ -99,7 +122,7 @@ class BreakageSettings:
         if self.criterion not in CRITERIA:
             raise InputError("unknown breakage criterion", field="criterion", value=self.criterion,
                              allowed=", ".join(sorted(CRITERIA)))
-        for name in ("expansion_steps", "detect_every", "max_waves"):
+        for name in ("expansion_steps", "expansion_every", "detect_every", "max_waves"):
             v = getattr(self, name)
             if int(v) != v or v < 1:
                 raise InputError("must be an integer >= 1", field=name, value=v)
@@ -107,6 +130,8 @@ class BreakageSettings:
             v = getattr(self, name)
             if not (math.isfinite(v) and v > 0):
                 raise InputError("must be > 0", field=name, value=v)
+        if self.expansion_time is not None and not (math.isfinite(self.expansion_time) and self.expansion_time > 0):
+            raise InputError("must be > 0", field="expansion_time", value=self.expansion_time)
         if not (math.isfinite(self.dynamic_dt_factor) and 0 < self.dynamic_dt_factor <= 1):
             raise InputError("out of range", field="dynamic_dt_factor", value=self.dynamic_dt_factor,
                              allowed="0 < f <= 1")
@@ -154,6 +179,13 @@ class ProcessorReport:
     max_unbalanced: float = 0.0
     max_kinetic: float = 0.0
     states: list = field(default_factory=list)
+    steps_expansion: int = 0
+    steps_dynamic: int = 0
+    steps_critical: int = 0
+    detections: int = 0
+    wall_expansion: float = 0.0
+    wall_dynamic: float = 0.0
+    wall_critical: float = 0.0
 
 
 def unbalanced_force_ratio(scene) -> float:
@@ -176,6 +208,9 @@ def unbalanced_force_ratio(scene) -> float:
 def compute_sphere_stresses(scene, *, include_walls: bool = True) -> ParticleStressState:
     """Per-sphere stress tensors, invariants, CN, ``F_max/d²`` and minor axes of ``scene``.
 
+    One eigen-decomposition per sphere serves the invariants and the minor axes (this runs
+    every ``detect_every`` steps of the critical state).
+
     The engine stores each contact force as the force on body ``j``; the measurement module
     takes the force on ``i``, so the sign is flipped here, and walls become ``j = -1 - w``.
     """
@@ -197,8 +232,11 @@ def compute_sphere_stresses(scene, *, include_walls: bool = True) -> ParticleStr
         np.maximum.at(fmax, i, fn)
         sph = j >= 0
         np.maximum.at(fmax, j[sph], fn[sph])
-    st = stress_state_from_tensors(ps.tensor, cn, 2.0 * p.radius, fmax)
-    return ParticleStressState(np.asarray(ps.tensor), st, minor_principal_axis(ps.tensor))
+    inv = ps.invariants
+    d = 2.0 * p.radius
+    # the formulas of criteria.stress_state_from_tensors, from the eigenvalues already at hand
+    st = StressState(p=inv.p, q=inv.q, q_oct=inv.q_oct, sigma1=inv.sigma1, fmax_d2=fmax / d ** 2, cn=cn, diameter=d)
+    return ParticleStressState(np.asarray(ps.tensor), st, np.asarray(inv.minor_axis))
 
 
 class BreakageProcessor:
@@ -246,6 +284,15 @@ class BreakageProcessor:
         if missing.any():
             p.strength[missing] = self.strength.draw(2.0 * p.radius[missing], seed=self.rng)
         self.dt_normal = float(dt_target) if dt_target is not None else float(scene.dt)
+        if self.settings.density_scaling:
+            # a target above the step of the sample makes its spheres heavier too; the
+            # smallest sphere at the default target differs from its mass by rounding only,
+            # and touching it would make the run drift from an unscaled one before any breakage
+            m = self._masses(p.radius, p.material)
+            heavier = m > p.mass * (1.0 + 1e-9)
+            if heavier.any():
+                rows = np.flatnonzero(heavier)
+                resize_spheres(scene, rows, p.radius[rows].copy(), mass=m[rows])
         scene.dt = self.dt_normal
 
     # ----------------------------------------------------------------- bookkeeping
@@ -325,21 +372,30 @@ class BreakageProcessor:
         ids = s.add_spheres(centers, r0, mat, vel=vel, angvel=angvel, mass=self._masses(r0, mat), strength=q_new)
         self._grow_generation()
         self.generation[ids] = gen_new
-        self.expansions.append(_Expansion(ids, expansion_radii(r0, r1, st.expansion_steps, st.expansion_law)))
+        n_steps = st.expansion_steps
+        if st.expansion_time is not None:
+            dt = self.dt_normal if st.density_scaling else s.dt_safety * s.critical_timestep()
+            n_steps = max(1, math.ceil(st.expansion_time / (dt * st.dynamic_dt_factor) - 1e-9))
+        self.expansions.append(_Expansion(ids, expansion_radii(r0, r1, n_steps, st.expansion_law)))
         self.total_broken += int(k)
         return int(k)
 
-    def _expand_one_step(self):
+    def _expand_one_step(self, every: int = 1) -> int:
+        """Grow the expanding fragments to the radius ``every`` steps on; returns the steps to run."""
         done = []
+        n_run = every
         for e in self.expansions:
             rows = self._rows(e.ids)
-            r = e.radii[e.done]
+            k = min(e.done + every, e.radii.shape[0])
+            r = e.radii[k - 1]
             resize_spheres(self.scene, rows, r, mass=self._masses(r, self.scene.particles.material[rows]))
-            e.done += 1
+            n_run = min(n_run, k - e.done)
+            e.done = k
             if e.done >= e.radii.shape[0]:
                 done.append(e)
         for e in done:
             self.expansions.remove(e)
+        return n_run
 
     # ----------------------------------------------------------------- states
     def _pause_loading(self):
@@ -395,10 +451,13 @@ class BreakageProcessor:
                 self.state = DYNAMIC
                 rep.states.append(DYNAMIC)
                 self._set_dt(st.dynamic_dt_factor)
+                w0, k0 = _time.perf_counter(), s.step_count
                 while self.expansions:
-                    self._expand_one_step()
-                    s.run(1)
+                    s.run(self._expand_one_step(st.expansion_every))
                 self._set_dt(st.dynamic_dt_factor)
+                w1, k1 = _time.perf_counter(), s.step_count
+                rep.wall_expansion += w1 - w0
+                rep.steps_expansion += k1 - k0
                 t_dyn = s.time
                 chunk = max(1, st.detect_every)
                 while True:
@@ -408,6 +467,9 @@ class BreakageProcessor:
                     if ub < st.critical_unbalanced or s.time - t_dyn >= st.max_dynamic_time:
                         break
                     s.run(chunk)
+                w2, k2 = _time.perf_counter(), s.step_count
+                rep.wall_dynamic += w2 - w1
+                rep.steps_dynamic += k2 - k1
                 # critical state: normal step, loading paused, watch for new breakage
                 self.state = CRITICAL
                 rep.states.append(CRITICAL)
@@ -418,8 +480,11 @@ class BreakageProcessor:
                     s.run(chunk)
                     rep.max_kinetic = max(rep.max_kinetic, s.kinetic_energy_now())
                     rows, ss = self.detect()
+                    rep.detections += 1
                     if rows.size:
                         break
+                rep.wall_critical += _time.perf_counter() - w2
+                rep.steps_critical += s.step_count - k2
         finally:
             self._resume_loading()
             self.state = QUASI_STATIC
@@ -430,11 +495,15 @@ class BreakageProcessor:
 
     # ----------------------------------------------------------------- persistence
     def state_dict(self) -> dict:
-        """JSON-able processor state for a checkpoint (only between waves: no expansion running)."""
+        """JSON-able processor state for a checkpoint (only between waves: no expansion running).
+
+        The breakage event log (:attr:`events`) is part of it, so a resumed run reports
+        every breakage since the start.
+        """
         if self.expansions or self._paused is not None:
             raise SimulationError("cannot checkpoint the breakage processor while fragments expand")
         return dict(generation=self.generation.tolist(), total_broken=self.total_broken, dt_normal=self.dt_normal,
-                    rng=self.rng.bit_generator.state, n_events=len(self.events))
+                    rng=self.rng.bit_generator.state, n_events=len(self.events), events=list(self.events))
 
     def load_state_dict(self, d: dict) -> None:
         """Restore what :meth:`state_dict` saved (the scene comes from its own checkpoint)."""
@@ -442,5 +511,31 @@ class BreakageProcessor:
         self.total_broken = int(d["total_broken"])
         self.dt_normal = float(d["dt_normal"])
         self.rng.bit_generator.state = d["rng"]
+        # checkpoints written before the log was stored have only its length
+        self.events = [dict(e) for e in d.get("events", [])]
         self.scene.dt = self.dt_normal
         self._grow_generation()
+
+    def events_table(self):
+        """The event log as a DataFrame, one row per broken sphere.
+
+        Columns ``wave`` (index of the breakage wave), ``time`` [s], ``step``, ``parent_id``,
+        ``parent_diameter`` [m], ``p``, ``q`` [Pa] (compression positive) and ``cn`` at breakage.
+        """
+        return events_table(self.events)
+
+
+def events_table(events):
+    """One row per broken sphere of a :attr:`BreakageProcessor.events` log (see :meth:`~BreakageProcessor.events_table`)."""
+    import pandas as pd
+
+    cols = ("parent_ids", "parent_diameter", "p", "q", "cn")
+    rows = dict(wave=[], time=[], step=[], parent_id=[], parent_diameter=[], p=[], q=[], cn=[])
+    for w, e in enumerate(events):
+        k = len(e["parent_ids"])
+        rows["wave"] += [w] * k
+        rows["time"] += [e["time"]] * k
+        rows["step"] += [e["step"]] * k
+        for c in cols:
+            rows["parent_id" if c == "parent_ids" else c] += list(e[c])
+    return pd.DataFrame(rows)

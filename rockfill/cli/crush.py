@@ -64,11 +64,14 @@ def write_crushing_outputs(res, cfg, out: Path, name: str = "crush") -> list[Pat
     files.append(write_csv(out / f"{name}_history.csv", res.history))
     files.append(write_csv(out / f"{name}_breaks.csv", res.breaks))
     fr = res.fragments
-    files.append(write_csv(out / f"{name}_fragments.csv", pd.DataFrame(
-        {"fragment": range(fr.n_fragments), "balls": fr.ball_counts, "volume": fr.volumes,
-         "diameter": fr.diameters, "volume_fraction": fr.volume_fractions})))
+    for kind, f in (("fragments", fr), ("crack_pieces", res.crack_pieces)):
+        if f is not None:
+            files.append(write_csv(out / f"{name}_{kind}.csv", pd.DataFrame(
+                {"fragment": range(f.n_fragments), "balls": f.ball_counts, "volume": f.volumes,
+                 "diameter": f.diameters, "volume_fraction": f.volume_fractions})))
+    if res.pieces_history is not None:
+        files.append(write_csv(out / f"{name}_pieces_history.csv", res.pieces_history))
     summary = res.summary()
-    summary["main_pieces"] = int(fr.main_pieces(0.1).size)
     files.append(write_json(out / f"{name}.json", {"summary": summary, "config": cfg.model_dump()}))
     figs = []
     fig, ax = plt.subplots(figsize=(6.5, 4.2))
@@ -119,7 +122,8 @@ def run(config: ConfigArg,
     con = Console()
     con.print(f"F_f = {res.peak_force:.4g} N, σ_f = {res.strength / 1e6:.4g} MPa at "
               f"{res.displacement_at_peak * 1e3:.4g} mm; {res.n_balls} balls, {res.n_bonds} bonds, "
-              f"{len(res.breaks)} broken, {res.fragments.main_pieces(0.1).size} main pieces; "
+              f"{len(res.breaks)} broken; main pieces (>= 10 %): {res.main_pieces[0]} by intact bonds, "
+              f"{res.main_pieces[1]} by open cracks; "
               f"{res.steps} steps in {res.wall_time:.1f} s")
     con.print(f"[green]wrote[/green] {len(files)} files to {out}")
 
@@ -178,6 +182,8 @@ def calibrate(config: ConfigArg,
               tolerance: Annotated[float, typer.Option(help="Accepted relative error of the check run.")] = 0.03,
               max_checks: Annotated[int, typer.Option(help="Check runs at most.")] = 2,
               scale_rate: Annotated[bool, typer.Option(help="Scale the loading rate by √k too.")] = False,
+              keep_young: Annotated[bool, typer.Option(help="Scale only t and c, keep E (no similarity; for "
+                                                             "networks that do not fail by max_strain).")] = False,
               out: Annotated[Path, typer.Option("--out", "-o", help="Output folder.")] = Path("rockfill-out/calibration"),
               quiet: bool = False):
     """Find t, c, E for a target σ_f by the scaling of Eq. IV.16 (one reference run + check runs)."""
@@ -200,7 +206,7 @@ def calibrate(config: ConfigArg,
             raise InputError("must be > 0 [MPa]", field="--target-strength", value=target_strength)
         target = target_strength * 1e6
     res = calibrate_strength(cfg, target, tolerance=tolerance, max_checks=max_checks, scale_rate=scale_rate,
-                             progress=not quiet)
+                             scale_young=not keep_young, progress=not quiet)
     out.mkdir(parents=True, exist_ok=True)
     write_csv(out / "calibration_runs.csv", res.runs)
     write_json(out / "calibration.json", {"summary": res.summary(), "runs": res.runs})

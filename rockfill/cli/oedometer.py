@@ -27,8 +27,11 @@ def run(config: Annotated[Path, typer.Argument(help="TOML config (sections sampl
                                                      "breakage, output)")],
         out: Annotated[Path | None, typer.Option(help="output folder (default: output.directory)")] = None,
         resume: Annotated[bool, typer.Option(help="continue from the checkpoint in OUT/checkpoint")] = False,
-        quick: Annotated[bool, typer.Option(help="shrink the run (fewer balls, 4 MPa)")] = False) -> int:
-    """Run one oedometer test; writes curve/gradation/cn/particle_stress CSV, summary.json, VTK frames."""
+        quick: Annotated[bool, typer.Option(help="shrink the run (fewer balls, 4 MPa)")] = False,
+        deposit_cache: Annotated[Path | None, typer.Option(help="folder of cached pre-compressed samples "
+                                                                "(reused by runs with the same sample)")] = None
+        ) -> int:
+    """Run one oedometer test; writes curve/gradation/cn/particle_stress/events CSV, summary.json, VTK frames."""
     from rockfill.config import load_config, with_overrides
     from rockfill.experiments.oedometer import OedometerConfig, OedometerTest
     from rockfill.experiments.oedometer_studies import QUICK
@@ -40,7 +43,7 @@ def run(config: Annotated[Path, typer.Argument(help="TOML config (sections sampl
         cfg = with_overrides(cfg, {"output.directory": str(out)})
     d = Path(cfg.output.directory)
     res = OedometerTest(cfg).run(checkpoint=d / "checkpoint" if cfg.output.checkpoint else None, resume=resume,
-                                 progress=_progress())
+                                 progress=_progress(), deposit_cache=deposit_cache)
     for p in res.write(d):
         typer.echo(str(p))
     return 0

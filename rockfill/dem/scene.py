@@ -354,7 +354,10 @@ class Scene:
         for k in self.force_kernels:
             k(self)
         if w.kind.shape[0]:
-            self._wall_k = KF.sum_wall_forces(wc.j, wc.real, wc.force, wc.fn, wc.delta, w.kind.shape[0], w.force)
+            nw = w.kind.shape[0]
+            if self._wall_k.shape[0] != nw:
+                self._wall_k = np.zeros(nw)
+            KF.sum_wall_forces(wc.j, wc.real, wc.force, wc.fn, wc.delta, nw, w.force, self._wall_k)
 
     def _servo(self, dt):
         w = self.wall_arrays

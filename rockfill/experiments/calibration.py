@@ -36,7 +36,7 @@ __all__ = ["CalibrationResult", "scale_bond_parameters", "target_strength_from_r
 _SCALED = ("material.tensile_strength", "material.cohesion", "material.young")
 
 
-def scale_bond_parameters(config, factor: float, *, scale_rate: bool = False):
+def scale_bond_parameters(config, factor: float, *, scale_rate: bool = False, scale_young: bool = True):
     """A copy of ``config`` with ``t``, ``c``, ``E`` (and the platens' E) multiplied by ``factor``.
 
     Parameters
@@ -46,6 +46,11 @@ def scale_bond_parameters(config, factor: float, *, scale_rate: bool = False):
         Multiplier ``k`` > 0 [-].
     scale_rate : bool
         Also multiply the loading rate by ``√k`` (keeps ``V/√(E/ρ)``).
+    scale_young : bool
+        Scale the moduli too (default, the similarity of Eq. IV.16). ``False`` scales only
+        ``t`` and ``c``: the stiffness and the failure strain change, so it is no similarity,
+        but it is how a network that does not fail by ``max_strain`` (``E/t`` too high) is
+        brought to fail; the fixed-point check runs then do the matching.
 
     Notes
     -----
@@ -57,9 +62,10 @@ def scale_bond_parameters(config, factor: float, *, scale_rate: bool = False):
     if not (isinstance(factor, (int, float, np.floating)) and math.isfinite(factor) and factor > 0):
         raise InputError("scaling factor must be a positive number", field="factor", value=factor, allowed="> 0")
     m = config.material
-    ov = {"material.tensile_strength": m.tensile_strength * factor, "material.cohesion": m.cohesion * factor,
-          "material.young": m.young * factor, "platen.young": config.platen.young * factor}
-    if scale_rate:
+    ov = {"material.tensile_strength": m.tensile_strength * factor, "material.cohesion": m.cohesion * factor}
+    if scale_young:
+        ov.update({"material.young": m.young * factor, "platen.young": config.platen.young * factor})
+    if scale_rate and scale_young:
         ov["run.loading_rate"] = config.run.loading_rate * math.sqrt(factor)
     return with_overrides(config, ov)
 
@@ -177,7 +183,7 @@ def _run_test(cfg, progress):
 
 
 def calibrate_strength(config, target_strength: float, *, tolerance: float = 0.03, max_checks: int = 2,
-                       scale_rate: bool = False, progress: bool = False,
+                       scale_rate: bool = False, scale_young: bool = True, progress: bool = False,
                        run: Callable | None = None) -> CalibrationResult:
     """Find t, c, E that give ``target_strength`` by the scaling of Eq. IV.16.
 
@@ -193,6 +199,8 @@ def calibrate_strength(config, target_strength: float, *, tolerance: float = 0.0
         Check runs at most (≥ 1): after a miss, ``k ← k·σ_target/σ_check`` and run again.
     scale_rate : bool
         Scale the loading rate by ``√k`` too (exact similarity, see the module notes).
+    scale_young : bool
+        Scale E with t and c (default); ``False`` keeps E (see :func:`scale_bond_parameters`).
     progress : bool
         Progress bar of each run.
     run : callable, optional
@@ -234,7 +242,7 @@ def calibrate_strength(config, target_strength: float, *, tolerance: float = 0.0
     k, cfg, sigma = 1.0, config, sigma_ref
     for i in range(int(max_checks)):
         k *= target_strength / sigma
-        cfg = scale_bond_parameters(config, k, scale_rate=scale_rate)
+        cfg = scale_bond_parameters(config, k, scale_rate=scale_rate, scale_young=scale_young)
         sigma = one(f"check {i + 1}", cfg, k)
         if abs(sigma / target_strength - 1.0) <= tolerance:
             break

@@ -10,6 +10,7 @@ name                      varies                                             the
 ========================  =================================================  ==============
 ``loading_rate``          platen speed 0.001–0.32 m/s                        Fig. IV.9
 ``ball_size``             d_e 1.90 → 0.36 mm (24 → 6433 balls, REV)          Fig. IV.10
+``rev``                   the same + 0.33 mm, builder "lattice", 0° and 90°  Fig. IV.10
 ``orientation``           HCP tilt 0°, 30°, 60°, 90°                         Fig. IV.12
 ``agglomerate_size``      d and d_e together (π groups of Eq. IV.16 fixed)   Fig. IV.15
 ``size_flaws``            d at fixed d_e, intact and 10 % deleted balls      Fig. IV.16
@@ -33,7 +34,18 @@ which keep every float comparison, and σ_f is then the same to the last bit, wh
 scaling changes the network (775 → 675 bonds at 230 balls) and σ_f by tens of per cent;
 (ii) the coarse quick agglomerates bond 55–72 % of their touching pairs against 44 % for the
 thesis's 6433 balls, so they are stronger and often do not split by 3 % strain
-(``runs_without_failure`` in the findings counts runs whose σ_f is the end force).
+(``runs_without_failure`` in the findings counts runs whose σ_f is the end force). The
+``rev`` study therefore uses the ``lattice`` network, the same at every d_e.
+
+Pieces: every run reports the main pieces (≥ 10 % of the volume) both as components of the
+intact bonds (``main_pieces``) and as pieces separated by open cracks
+(``crack_main_pieces``, :func:`rockfill.breakage.fragments.find_crack_pieces`).
+
+Weibull set: the platens are seated by ``seating.min_contacts`` (see
+:class:`~rockfill.experiments.single_crushing.SeatingSection`); the fit uses the tests a lab
+would keep (:func:`valid_tests`: seated, loaded, at least one bond broken — a test whose load
+vanished without a broken bond is a particle that slipped out between the frictionless
+platens). The findings give ``n_runs``, ``n_valid``, ``n_no_bond_broken``.
 
 :func:`run_study` writes ``<study>_runs.csv`` (one row per simulation), ``<study>_summary.csv``
 (per case: mean, std, n), ``<study>.json`` (tables, curves, findings), thesis-style figures as
@@ -55,7 +67,7 @@ from rockfill.config import validate_config, with_overrides
 from rockfill.errors import InputError
 
 __all__ = ["STUDIES", "StudyDefinition", "StudyResult", "DEFAULT_CONFIG", "QUICK_BALL_DIAMETER",
-           "load_default_config", "get_study", "weibull_records", "study_rows", "run_crushing_case",
+           "load_default_config", "get_study", "valid_tests", "weibull_records", "study_rows", "run_crushing_case",
            "summarise_crushing_result", "tabulate_study", "assess_study", "plot_study", "run_study"]
 
 #: The Table IV.3 config shipped with rockfill.
@@ -170,6 +182,29 @@ def _cases_ball_size(cfg, quick):
     return [({"ball_diameter": _si(v)}, {"agglomerate.ball_diameter": _si(v)}, False) for v in d]
 
 
+#: REV study (``rev``): the ball diameters of Fig. IV.10 plus a finer one [m] (≈8.3k balls), and
+#: the 90° HCP as a second realisation from this ball diameter up [m] (the cheap cases, ≤ ≈1500 balls).
+#: ``REV_EXTRA_BALL_DIAMETER = None`` leaves the finer case out (it costs 1.4 × the 6433-ball run).
+REV_EXTRA_BALL_DIAMETER: float | None = 0.33e-3
+REV_SECOND_ORIENTATION_FROM = 0.55e-3
+
+
+def _cases_rev(cfg, quick):
+    d = list(np.geomspace(1.90e-3, 0.36e-3, 12))
+    if quick:
+        d = [v for v in d if v >= 0.7e-3]
+    elif REV_EXTRA_BALL_DIAMETER:
+        d.append(REV_EXTRA_BALL_DIAMETER)
+    out = []
+    for o in (0.0, 90.0):
+        for v in d:
+            if o == 0.0 or v >= REV_SECOND_ORIENTATION_FROM:
+                out.append(({"ball_diameter": _si(v), "orientation": o},
+                            {"agglomerate.ball_diameter": _si(v), "agglomerate.orientation": o,
+                             "agglomerate.builder": "lattice"}, False))
+    return out
+
+
 def _cases_orientation(cfg, quick):
     return [({"orientation": v}, {"agglomerate.orientation": v}, False) for v in (0.0, 30.0, 60.0, 90.0)]
 
@@ -260,6 +295,10 @@ STUDIES: dict[str, StudyDefinition] = {s.name: s for s in (
                     _cases_loading_rate, "Peak force and broken bonds against the platen speed."),
     StudyDefinition("ball_size", "Effect of elementary ball size (REV)", "Fig. IV.10", "ball_diameter", None,
                     _cases_ball_size, "σ_f and ball number N_e against d_e at fixed d."),
+    StudyDefinition("rev", "REV with the lattice network (every touching pair bonded)", "Fig. IV.10", "n_balls",
+                    "orientation", _cases_rev,
+                    "σ_f against the ball number N_e at fixed d, builder 'lattice' (the same network at every "
+                    "d_e), 0° and 90° HCP; does σ_f settle above ≈5000 balls?"),
     StudyDefinition("orientation", "Effect of HCP orientation", "Fig. IV.12", "orientation", None,
                     _cases_orientation, "Force–displacement curves for lattice tilts 0–90°."),
     StudyDefinition("agglomerate_size", "Buckingham π check (Eq. IV.16)", "Fig. IV.15", "diameter", None,
@@ -375,15 +414,17 @@ def tabulate_study(name: str, runs: pd.DataFrame) -> pd.DataFrame:
     for q in ("strength", "peak_force", "displacement_at_peak"):
         out[f"{q}_mean"] = g[q].mean()
         out[f"{q}_std"] = g[q].std(ddof=1).fillna(0.0)
-    for q in ("n_balls", "n_bonds", "broken_at_peak", "main_pieces"):
-        out[q] = g[q].mean()
+    for q in ("n_balls", "n_bonds", "broken_at_peak", "main_pieces", "crack_main_pieces"):
+        if q in runs:
+            out[q] = g[q].mean()
     return out.reset_index()
 
 
 def _label_columns(runs):
     results = {"peak_force", "strength", "displacement_at_peak", "n_balls", "n_bonds", "broken_tensile_at_peak",
                "broken_shear_at_peak", "broken_tensile_end", "broken_shear_end", "n_fragments", "steps", "dt",
-               "wall_time", "rule", "broken_at_peak", "broken_end", "main_pieces", "largest_fraction",
+               "wall_time", "rule", "seat", "seated", "removed_balls", "broken_at_peak", "broken_end",
+               "main_pieces", "crack_main_pieces", "crack_largest_fraction", "largest_fraction",
                "second_fraction", "third_fraction", "case"}
     return [c for c in runs.columns if c not in results]
 
@@ -413,14 +454,31 @@ def _pieces(runs) -> dict:
     counts = runs["main_pieces"].value_counts().sort_index()
     out = {"main_pieces_counts": {int(k): int(v) for k, v in counts.items()},
            "split_in_two_or_three": float(runs["main_pieces"].isin([2, 3]).mean())}
+    if "crack_main_pieces" in runs:
+        cc = runs["crack_main_pieces"].value_counts().sort_index()
+        out["crack_main_pieces_counts"] = {int(k): int(v) for k, v in cc.items()}
+        out["crack_split_in_two_or_three"] = float(runs["crack_main_pieces"].isin([2, 3]).mean())
     if "rule" in runs:
         # "global max": no main drop by max_strain, so σ_f is the end force, not a failure
         out["runs_without_failure"] = int((runs["rule"] == "global max").sum())
     if "peak_force" in runs and len(runs):
-        # a loosely bonded apex ball rolls off a frictionless platen (bonds carry no moment) and
-        # coarse agglomerates protrude by up to a layer spacing: the platen may never load the body
+        # without the seating rule (seating.min_contacts = 0) an apex ball on two supports rolls
+        # off the frictionless platen and the body sits a layer spacing lower: never loaded
         out["runs_not_loaded"] = int((runs["peak_force"] < 0.05 * runs["peak_force"].median()).sum())
     return out
+
+
+def valid_tests(runs: pd.DataFrame) -> pd.Series:
+    """Which simulated tests a lab would keep: seated, loaded, and at least one bond broken.
+
+    A test in which no bond broke lost its load because the particle slipped out between
+    the frictionless platens (loaded through two single balls not on one vertical), not
+    because it failed; a lab discards such a test.
+    """
+    ok = (runs["broken_end"] > 0) & (runs["peak_force"] > 0)
+    if "seated" in runs:
+        ok &= runs["seated"].astype(bool)
+    return ok
 
 
 def weibull_records(runs: pd.DataFrame, curves: dict, size_class: str = "simulation"):
@@ -462,6 +520,22 @@ def assess_study(name: str, runs: pd.DataFrame, summary: pd.DataFrame, curves: d
         order = np.argsort(n)
         f["strength_change_last_two"] = float(abs(sm[order[-1]] - sm[order[-2]]) / sm[order[-1]])
         f["check_settled_at_5000"] = bool(n.max() >= 5000 and f["strength_change_last_two"] < 0.1)
+    elif name == "rev":
+        for o, t in s.groupby("orientation"):
+            t = t.sort_values("n_balls")
+            n, st = t["n_balls"].to_numpy(), t["strength_mean"].to_numpy()
+            key = f"{o:g}deg"
+            f[f"strength_by_n_balls_{key}"] = {int(a): float(b) for a, b in zip(n, st)}
+            for lo in (1000, 2000, 5000):
+                sel = st[n >= lo]
+                f[f"strength_spread_from_{lo}_{key}"] = (float(np.ptp(sel) / sel.mean()) if sel.size > 1
+                                                        else float("nan"))
+            if n.size > 1:
+                f[f"strength_change_last_two_{key}"] = float(abs(st[-1] - st[-2]) / st[-1])
+            if o == 0.0:
+                f["max_balls"] = int(n.max())
+                big = st[n >= 5000]
+                f["check_settled_at_5000"] = bool(big.size > 1 and np.ptp(big) / big.mean() < 0.1)
     elif name == "orientation":
         o = s["orientation"].to_numpy()
         f["peak_force_by_orientation"] = dict(zip(map(float, o), map(float, pk)))
@@ -501,6 +575,11 @@ def assess_study(name: str, runs: pd.DataFrame, summary: pd.DataFrame, curves: d
     elif name == "weibull" and curves is not None:
         from rockfill.lab.crushing import crushing_strength, fit_weibull_by_class
 
+        ok = valid_tests(runs)
+        f["n_runs"], f["n_valid"] = int(len(runs)), int(ok.sum())
+        f["n_no_bond_broken"] = int((runs["broken_end"] == 0).sum())
+        f["n_not_seated"] = int((~runs["seated"].astype(bool)).sum()) if "seated" in runs else 0
+        runs = runs[ok]
         table = crushing_strength(weibull_records(runs, curves))
         for method in ("lsq", "mle"):
             fit = fit_weibull_by_class(table, method)["simulation"]
@@ -512,114 +591,14 @@ def assess_study(name: str, runs: pd.DataFrame, summary: pd.DataFrame, curves: d
     return f
 
 
-# ----------------------------------------------------------------------------- figures
-
-
-def _curves_axes(s, runs, curves, label_of):
-    import matplotlib.pyplot as plt
-
-    fig, (a1, a2) = plt.subplots(1, 2, figsize=(11, 4.2))
-    for _, row in runs.sort_values("case").iterrows():
-        c = curves[row["key"]]
-        d = np.asarray(c["curve_displacement"]) * 1e3
-        a1.plot(d, c["curve_force"], label=label_of(row))
-        a2.plot(d, c["curve_broken"], label=label_of(row))
-    a1.set(xlabel="displacement [mm]", ylabel="force [N]", title="(A) force–displacement")
-    a2.set(xlabel="displacement [mm]", ylabel="broken bonds", title="(B) broken bonds")
-    a1.legend(fontsize=7)
-    return fig
-
-
-def _errorbars(ax, s, x, group, xscale=1.0, label_fmt="{}", fmt="o-"):
-    groups = [(None, s)] if group is None else list(s.groupby(group))
-    for gv, t in groups:
-        t = t.sort_values(x)
-        ax.errorbar(t[x] * xscale, t["strength_mean"] / 1e6, yerr=t["strength_std"] / 1e6, fmt=fmt, capsize=3,
-                    label=None if gv is None else label_fmt.format(gv))
-    if group is not None:
-        ax.legend(fontsize=8)
+# ----------------------------------------------------------------------------- running
 
 
 def plot_study(name: str, runs: pd.DataFrame, summary: pd.DataFrame, curves: dict) -> dict:
-    """Thesis-style figures of a study: ``{figure key: matplotlib Figure}``."""
-    import matplotlib.pyplot as plt
+    """Thesis-style figures of a study: ``{figure key: matplotlib Figure}`` (see :mod:`.crushing_figures`)."""
+    from rockfill.experiments.crushing_figures import plot_study as _plot
 
-    s = summary
-    figs = {}
-    if name == "loading_rate":
-        figs["curves"] = _curves_axes(s, runs, curves, lambda r: f"{r['loading_rate']:g} m/s")
-        fig, ax = plt.subplots(figsize=(5, 4))
-        ax.semilogx(s["loading_rate"], s["peak_force_mean"], "o-")
-        ax.axvline(0.02, color="0.6", ls=":")
-        ax.set(xlabel="loading rate [m/s]", ylabel="peak force F_f [N]", title="Peak force vs loading rate")
-        figs["peak"] = fig
-    elif name == "orientation":
-        figs["curves"] = _curves_axes(s, runs, curves, lambda r: f"{r['orientation']:g}°")
-    elif name == "ball_size":
-        fig, ax = plt.subplots(figsize=(6, 4.2))
-        de = s["ball_diameter"] * 1e3
-        ax.plot(de, s["strength_mean"] / 1e6, "o", label="σ_f")
-        if len(s) > 2:
-            xx = np.linspace(de.min(), de.max(), 100)
-            ax.plot(xx, np.polyval(np.polyfit(de, s["strength_mean"] / 1e6, 2), xx), "-", label="quadratic fit")
-        ax.set(xlabel="elementary ball diameter d_e [mm]", ylabel="σ_f [MPa]", title="Fig. IV.10")
-        ax2 = ax.twinx()
-        ax2.semilogy(de, s["n_balls"], "s--", color="C1", label="N_e")
-        ax2.set_ylabel("number of balls N_e")
-        ax.legend(loc="upper left")
-        figs["strength"] = fig
-    elif name == "agglomerate_size":
-        fig, (a1, a2) = plt.subplots(1, 2, figsize=(10, 4))
-        d = s["diameter"] * 1e3
-        exact = np.isin(s["scale"].to_numpy(), _EXACT_SCALES)
-        for ax, y in ((a1, s["peak_force_mean"]), (a2, s["strength_mean"] / 1e6)):
-            ax.plot(d[exact], y[exact], "o", label="×2^k (exact scaling)")
-            ax.plot(d[~exact], y[~exact], "o", mfc="none", label="other scale (lattice rounding differs)")
-        a, b, r2 = _fit_power(d[exact], s["peak_force_mean"][exact])
-        a1.plot(d, a * d ** b, "-", label=f"F_f = {a:.3g} d^{b:.3f} (R² = {r2:.4f})")
-        a1.set(xscale="log", yscale="log", xlabel="agglomerate diameter d [mm]", ylabel="F_f [N]",
-               title="(A) breakage force")
-        a1.legend(fontsize=7)
-        a2.set(xlabel="agglomerate diameter d [mm]", ylabel="σ_f [MPa]", title="(B) breakage strength",
-               ylim=(0, 1.5 * s["strength_mean"].max() / 1e6))
-        figs["scaling"] = fig
-    elif name == "size_flaws":
-        fig, ax = plt.subplots(figsize=(6.5, 4.2))
-        _errorbars(ax, s, "diameter", "flaw_volume_ratio", 1e3, "flaw volume ratio {:.0%}")
-        ax.set(xlabel="agglomerate diameter d [mm]", ylabel="σ_f [MPa]", title="Fig. IV.16")
-        ax2 = ax.twinx()
-        t = s[s["flaw_volume_ratio"] == 0.0]
-        ax2.plot(t["diameter"] * 1e3, t["n_balls"], "k:", label="N_e (intact)")
-        ax2.set_ylabel("number of balls N_e")
-        figs["strength"] = fig
-    elif name in ("flaw_size", "flaw_number", "flaw_ratio"):
-        fig, ax = plt.subplots(figsize=(6, 4.2))
-        x, grp = STUDIES[name].x, STUDIES[name].group
-        fmt = {"flaw_size": "{} flaws (thesis)", "flaw_number": "flaw size {}", "flaw_ratio": "flaw size {}"}[name]
-        _errorbars(ax, s, x, grp, 100.0 if name == "flaw_ratio" else 1.0, fmt)
-        if name == "flaw_number":
-            ax.set_xscale("log")
-        if name == "flaw_ratio" and len(s) > 2:
-            xx = np.linspace(s[x].min(), s[x].max(), 100)
-            ax.plot(xx * 100, np.polyval(np.polyfit(s[x], s["strength_mean"] / 1e6, 2), xx), "k--", lw=1,
-                    label="quadratic fit")
-        xl = {"flaw_size": "flaw size [balls]", "flaw_number": "flaw number", "flaw_ratio": "flaw volume ratio [%]"}
-        ax.set(xlabel=xl[name], ylabel="σ_f [MPa]  (mean ± std)", title=STUDIES[name].figure)
-        figs["strength"] = fig
-    elif name == "weibull":
-        from rockfill.lab.crushing import crushing_strength, fit_weibull_by_class
-
-        table = crushing_strength(weibull_records(runs, curves))
-        fig, (a1, a2) = plt.subplots(1, 2, figsize=(11, 4.2))
-        fit_weibull_by_class(table, "lsq")["simulation"].plot(ax=a1, label="simulated")
-        fit_weibull_by_class(table, "mle")["simulation"].plot(ax=a2, label="simulated")
-        a1.set_title("Eq. IV.3 regression")
-        a2.set_title("ASTM C1239 MLE")
-        figs["weibull"] = fig
-    return figs
-
-
-# ----------------------------------------------------------------------------- running
+    return _plot(name, runs, summary, curves)
 
 
 @dataclass(frozen=True)
@@ -654,7 +633,9 @@ class StudyResult:
             _, ax = plt.subplots()
         st = STUDIES[self.name]
         if st.x in self.summary:
-            _errorbars(ax, self.summary, st.x, st.group)
+            from rockfill.experiments.crushing_figures import draw_errorbars
+
+            draw_errorbars(ax, self.summary, st.x, st.group)
         else:  # one case (weibull): every realisation
             ax.plot(self.runs[st.x], self.runs["strength"] / 1e6, "o")
         ax.set(xlabel=st.x, ylabel="σ_f [MPa]", title=f"{st.title} ({st.figure})")

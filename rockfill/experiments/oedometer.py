@@ -35,6 +35,13 @@ from rockfill.dem.resize import set_material
 from rockfill.errors import InputError, SimulationError
 from rockfill.records import CompressionRecord
 
+#: per-level step counts and wall times [s] by phase (curve columns): loading, then Fig. V.8's states
+_PHASES = ("steps_load", "wall_load", "steps_expansion", "wall_expansion", "steps_dynamic", "wall_dynamic",
+           "steps_critical", "wall_critical", "detections")
+
+#: bump when the deposition procedure changes (invalidates cached samples)
+_DEPOSIT_VERSION = 1
+
 _ROWS = {round(k, 6): v for k, v in TABLE_V2.items()}
 
 
@@ -118,7 +125,23 @@ class LoadingConfig(ConfigModel):
 
 
 class BreakageConfig(ConfigModel):
-    """Breakage (Ch. V §3). ``q_s`` [Pa] defaults to Table V.2 (``(6/π)σ_f``)."""
+    """Breakage (Ch. V §3). ``q_s`` [Pa] defaults to Table V.2 (``(6/π)σ_f``).
+
+    ``density_scaling``: the inertial mass of a sphere whose own P-wave step
+    (``dt_safety·R·sqrt(ρ/E)``) is below ``target_dt`` is raised until it reaches it
+    (:func:`rockfill.dem.resize.density_scaled_masses`, YADE's ``densityScaling``), so the
+    time step stays ``target_dt`` however small the fragments get; without it the smallest
+    fragment sets the step (15× smaller at 16 MPa for d_n = 2.5 mm). ``target_dt`` [s]
+    defaults to the step of the initial sample (``dt_safety`` × P-wave step of its smallest
+    ball, 4.98e-7 s for d_n = 2.5 mm): the initial balls keep their true mass, only
+    fragments smaller than the smallest initial ball are made heavier. Gravity is off
+    during the loading, so only inertia changes.
+    ``expansion_every``: reduced steps between radius updates of expanding fragments (10:
+    ten growth increments over the 100 reduced steps; each update rebuilds the contact
+    lists, which costs about 15 steps on 600 spheres). ``expansion_time`` [s]: grow
+    fragments over this time instead of ``expansion_steps`` reduced steps (unset: the
+    thesis's step count; 5e-6 s is 100 reduced steps of the d_n = 2.5 mm sample).
+    """
 
     enabled: bool = True
     criterion: str = "q_cn"
@@ -132,9 +155,13 @@ class BreakageConfig(ConfigModel):
     initial_fraction: float = Field(0.5, gt=0, le=2 ** (-1 / 3))
     dynamic_dt_factor: float = Field(0.1, gt=0, le=1)
     critical_unbalanced: float = Field(0.05, gt=0)
+    max_dynamic_time: float = Field(2e-3, gt=0)
     quiet_time: float = Field(1e-3, gt=0)
     detect_every: int = Field(100, ge=1)
+    expansion_every: int = Field(10, ge=1)
+    expansion_time: float | None = Field(None, gt=0)
     density_scaling: bool = False
+    target_dt: float | None = Field(None, gt=0)
 
     @model_validator(mode="after")
     def _crit(self):
@@ -251,6 +278,10 @@ class OedometerResult:
         d = Path(directory)
         d.mkdir(parents=True, exist_ok=True)
         out = [write_csv(d / f"{k}.csv", getattr(self, k)) for k in ("curve", "gradation", "cn", "particle_stress")]
+        if self.events:
+            from rockfill.breakage.processor import events_table
+
+            out.append(write_csv(d / "events.csv", events_table(self.events)))
         out.append(write_json(d / "summary.json", dict(config=self.config.model_dump(), curve=self.curve,
                                                        n_events=len(self.events))))
         return out
@@ -343,8 +374,42 @@ class OedometerTest:
             placed += 1
         return pos, r, rc
 
-    def build(self) -> Scene:
-        """Deposit the sample, restore friction, pre-compress it; returns the scene."""
+    def deposit_key(self) -> str:
+        """Hash of what the deposition and pre-compression depend on (the cache file name)."""
+        import hashlib
+
+        c = json.loads(self.config.model_dump_json())
+        for k in ("increment", "final_stress"):
+            c["loading"].pop(k)
+        c = dict(version=_DEPOSIT_VERSION, sample=c["sample"], material=c["material"], loading=c["loading"])
+        return hashlib.sha256(json.dumps(c, sort_keys=True).encode()).hexdigest()[:16]
+
+    def build(self, *, cache=None) -> Scene:
+        """Deposit the sample, restore friction, pre-compress it; returns the scene.
+
+        ``cache``: a folder; a pre-compressed sample built before with the same sample,
+        material and loading settings (:meth:`deposit_key`) is loaded from it, bit for bit,
+        instead of being deposited again; a new one is saved there.
+        """
+        if cache is not None:
+            path = Path(cache) / f"deposit_{self.deposit_key()}"
+            if (path.with_suffix(".json")).exists() and path.with_suffix(".npz").exists():
+                meta = json.loads(path.with_suffix(".json").read_text())
+                self.scene = load_checkpoint(path.with_suffix(".npz"))
+                self._rc, self._area, self._top, self.deposit_time = (meta["rc"], meta["area"], meta["top"],
+                                                                      meta["deposit_time"])
+                return self.scene
+        self._deposit()
+        if cache is not None:
+            from rockfill.atomic import atomic_write_text
+
+            Path(cache).mkdir(parents=True, exist_ok=True)
+            save_checkpoint(self.scene, path.with_suffix(".npz"))
+            atomic_write_text(path.with_suffix(".json"), json.dumps(dict(rc=self._rc, area=self._area, top=self._top,
+                                                                         deposit_time=self.deposit_time)))
+        return self.scene
+
+    def _deposit(self):
         c = self.config
         m = c.material
         pos, r, rc = self._generate()
@@ -384,7 +449,6 @@ class OedometerTest:
         servo.max_speed = c.wall_speed() * c.loading.precompression_speed_factor
         self._settle(c.loading.precompression)
         servo.max_speed = c.wall_speed()
-        return s
 
     # ------------------------------------------------------------------ measures
     def sigma_top(self) -> float:
@@ -419,9 +483,14 @@ class OedometerTest:
         st = BreakageSettings(criterion=b.criterion, m_s=b.m_s, m_t=b.resolved_m_t(),
                               d_limit=comminution_limit(d50, b.d_limit_factor), expansion_steps=b.expansion_steps,
                               initial_fraction=b.initial_fraction, dynamic_dt_factor=b.dynamic_dt_factor,
-                              critical_unbalanced=b.critical_unbalanced, quiet_time=b.quiet_time,
-                              detect_every=b.detect_every, density_scaling=b.density_scaling)
-        return BreakageProcessor(self.scene, self.config.strength_law(), st, rng=self.config.sample.seed + 7919)
+                              critical_unbalanced=b.critical_unbalanced, max_dynamic_time=b.max_dynamic_time,
+                              quiet_time=b.quiet_time,
+                              detect_every=b.detect_every, expansion_every=b.expansion_every,
+                              expansion_time=b.expansion_time,
+                              density_scaling=b.density_scaling)
+        dt_target = b.target_dt if b.density_scaling else None
+        return BreakageProcessor(self.scene, self.config.strength_law(), st, rng=self.config.sample.seed + 7919,
+                                 dt_target=dt_target)
 
     def _measure(self, k, target, rows, extra):
         s = self.scene
@@ -458,8 +527,8 @@ class OedometerTest:
                                       disc_surface((0, 0, 0), (0, 0, 1), self._rc),
                                       disc_surface((0, 0, h), (0, 0, -1), self._rc)])
 
-    def run(self, *, checkpoint=None, resume: bool = False, progress=None, max_levels: int | None = None
-            ) -> OedometerResult:
+    def run(self, *, checkpoint=None, resume: bool = False, progress=None, max_levels: int | None = None,
+            deposit_cache=None) -> OedometerResult:
         """Run the test.
 
         Parameters
@@ -472,6 +541,9 @@ class OedometerTest:
             ``progress(row_dict)`` after every level.
         max_levels : int, optional
             Stop after that many load levels (for tests and interrupted runs).
+        deposit_cache : str or Path, optional
+            Folder of pre-compressed samples (:meth:`build`); runs that differ only in
+            breakage, increments or final stress share one deposition.
         """
         c = self.config
         self._vtk_writer = None
@@ -498,7 +570,7 @@ class OedometerTest:
                 self.processor.settings = BreakageSettings(**meta["settings"])
             self.scene.dt = meta["dt"]
         else:
-            self.build()
+            self.build(cache=deposit_cache)
             p = self.scene.particles
             d0 = 2.0 * p.radius
             d50 = float(np.median(d0))
@@ -508,8 +580,8 @@ class OedometerTest:
             self._sieves = _sieves(dl * 0.9, d0.max() * 1.0001)
             self._edges = np.geomspace(dl * 0.9, d0.max() * 1.0001, 13)
             self._measure(0, c.loading.precompression, rows, dict(broken=0, broken_total=0, waves=0, settled=True,
-                                                                  steps=0,
-                                                                  wall_time=0.0))
+                                                                  steps=0, wall_time=0.0,
+                                                                  **dict.fromkeys(_PHASES, 0)))
         for k in range(start, levels.size):
             if max_levels is not None and k - start >= max_levels:
                 break
@@ -517,19 +589,25 @@ class OedometerTest:
             n0 = self.scene.step_count
             tw = _time.perf_counter()
             broken = waves = 0
+            ph = dict.fromkeys(_PHASES, 0)
             while True:
+                w0, k0 = _time.perf_counter(), self.scene.step_count
                 settled = self._settle(target)
+                ph["steps_load"] += self.scene.step_count - k0
+                ph["wall_load"] += _time.perf_counter() - w0
                 if self.processor is None:
                     break
                 rep = self.processor.process()
                 broken += rep.broken
                 waves += rep.waves
+                for name in _PHASES[2:]:
+                    ph[name] += getattr(rep, name)
                 if rep.broken == 0:
                     break
             total = self.processor.total_broken if self.processor else 0
             self._measure(k + 1, target, rows, dict(broken=broken, broken_total=total, waves=waves, settled=settled,
                                                     steps=self.scene.step_count - n0,
-                                                    wall_time=_time.perf_counter() - tw))
+                                                    wall_time=_time.perf_counter() - tw, **ph))
             if c.output.vtk_every and (k + 1) % c.output.vtk_every == 0:
                 self._vtk(k + 1)
             if ck is not None:

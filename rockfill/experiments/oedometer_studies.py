@@ -6,7 +6,8 @@ results are written as CSV tables and thesis-style figures:
 
 * :func:`size_study` — d_n = 2.5, 5, 10 mm with and without breakage (Fig. V.16);
 * :func:`parametric_study` — q_s, M_s, M_t of Table V.4 (Figs. V.9–V.11);
-* :func:`criteria_study` — q_CN, q_oct, σ_Fm, σ_1, p (Figs. V.17–V.21).
+* :func:`criteria_study` — q_CN, q_oct, σ_Fm, σ_1, p (Figs. V.17–V.21);
+* :func:`compare_runs` — two runs of one sample (density scaling on and off).
 
 ``quick=True`` shrinks every run (:data:`QUICK`): fewer balls, lower final stress, faster
 platen and deposition; meant for smoke runs, not for the thesis's numbers.
@@ -14,11 +15,14 @@ platen and deposition; meant for smoke runs, not for the thesis's numbers.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 
 from rockfill.config import with_overrides
+from rockfill.errors import InputError
 from rockfill.experiments.oedometer import OedometerConfig, OedometerResult, OedometerTest
 
 #: overrides of the quick variants
@@ -54,7 +58,9 @@ def run_study(variants: dict, base: OedometerConfig | None = None, *, out_dir="o
     results = {}
     for name, over in variants.items():
         cfg = _variant(base, name, over, quick, out)
-        res = OedometerTest(cfg).run(checkpoint=out / name / "checkpoint", progress=progress)
+        # variants that differ only in breakage or load steps share one deposited sample
+        res = OedometerTest(cfg).run(checkpoint=out / name / "checkpoint", progress=progress,
+                                     deposit_cache=out / "deposit")
         res.write(out / name)
         results[name] = res
     curves = pd.concat([r.curve.assign(run=k) for k, r in results.items()], ignore_index=True)
@@ -84,6 +90,96 @@ def criteria_study(base=None, **kw):
     """q_CN against q_oct, σ_Fm, σ_1 and p for d_n = 2.5 mm (Figs. V.17–V.21)."""
     return run_study({c: {"breakage.criterion": c} for c in ("q_cn", "q_oct", "sigma_fm", "sigma1", "p")},
                      base, **kw)
+
+
+def passing_at(result: OedometerResult, level: int, sizes) -> np.ndarray:
+    """Passing by mass [%] of the gradation recorded at ``level`` at ``sizes`` [m] (interpolated in log d)."""
+    g = result.gradation[result.gradation["level"] == level]
+    if g.empty:
+        raise InputError("no gradation recorded at this level", field="level", value=level)
+    return np.interp(np.log(np.asarray(sizes, float)), np.log(g["size"].to_numpy()), g["passing_mass"].to_numpy())
+
+
+@dataclass(frozen=True)
+class RunComparison:
+    """Differences between two oedometer runs of the same sample (see :func:`compare_runs`).
+
+    Attributes
+    ----------
+    levels : int
+        Load levels compared (those both runs reached, the pre-compression included).
+    e_rel : ndarray
+        ``|e_a − e_b| / e_b`` at each level [-].
+    sigma : ndarray
+        Stress level of run ``b`` [Pa].
+    sizes : ndarray
+        Sizes of the gradation comparison [m].
+    passing_a, passing_b : ndarray
+        Final passing by mass [%] at ``sizes``.
+    min_passing : float
+        Passing [%] of run ``b`` below which a size is left out of ``passing_max_rel``.
+    """
+
+    levels: int
+    e_rel: np.ndarray
+    sigma: np.ndarray
+    sizes: np.ndarray
+    passing_a: np.ndarray
+    passing_b: np.ndarray
+    min_passing: float
+
+    @property
+    def e_max_rel(self) -> float:
+        return float(self.e_rel.max())
+
+    @property
+    def passing_max_rel(self) -> float:
+        ok = self.passing_b >= self.min_passing
+        if not ok.any():
+            return float("nan")
+        return float((np.abs(self.passing_a - self.passing_b)[ok] / self.passing_b[ok]).max())
+
+    @property
+    def passing_max_abs(self) -> float:
+        """Largest difference of passing [percentage points]."""
+        return float(np.abs(self.passing_a - self.passing_b).max())
+
+    def plot(self, ax=None):
+        """Relative difference of e against σ_v [%]."""
+        import matplotlib.pyplot as plt
+
+        if ax is None:
+            _, ax = plt.subplots()
+        ax.semilogx(self.sigma / 1e6, 100 * self.e_rel, "o-", ms=3)
+        ax.set_xlabel(r"$\sigma_v$ [MPa]")
+        ax.set_ylabel(r"$|e_a - e_b| / e_b$ [%]")
+        return ax
+
+
+def compare_runs(a: OedometerResult, b: OedometerResult, *, sizes, min_passing: float = 10.0) -> RunComparison:
+    """Compare run ``a`` with the reference ``b``: e(σ_v) level by level and the final gradation.
+
+    Parameters
+    ----------
+    a, b : OedometerResult
+        Runs of the same sample and load levels (e.g. with and without density scaling).
+    sizes : array_like
+        Sizes [m] at which the final passing by mass is compared.
+    min_passing : float
+        Sizes where ``b`` passes less than this [%] are left out of the relative
+        difference (one fragment more is a large relative change there).
+    """
+    ca, cb = a.curve, b.curve
+    n = min(len(ca), len(cb))
+    if n < 1:
+        raise InputError("no levels to compare", field="curve", value=n)
+    if not np.allclose(ca["target"].to_numpy()[:n], cb["target"].to_numpy()[:n]):
+        raise InputError("runs were loaded to different stress levels", field="target")
+    ea, eb = ca["e"].to_numpy()[:n], cb["e"].to_numpy()[:n]
+    last_a, last_b = int(ca["level"].iloc[n - 1]), int(cb["level"].iloc[n - 1])
+    sizes = np.asarray(sizes, float)
+    return RunComparison(n, np.abs(ea - eb) / eb, cb["sigma_v"].to_numpy()[:n], sizes, passing_at(a, last_a, sizes),
+                         passing_at(b, last_b, sizes), float(min_passing))
 
 
 def plot_study(results: dict, out: Path) -> list[Path]:

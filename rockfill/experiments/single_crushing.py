@@ -15,6 +15,14 @@ the thesis's 6433 balls and 15,728 bonds with YADE's lattice (see
 :mod:`rockfill.breakage.agglomerates`). ``dt = 0.5 ×`` the P-wave step, which gives the
 thesis run's ``dt = 6.0e-8 s`` and 187,034 iterations.
 
+Seating (``[seating]``, :class:`SeatingSection`, the same rule for both builders): the
+platens start at the extreme ball surfaces along ``z``; balls touching fewer than three
+others (``min_contacts = 3``) are removed before the test, because a surface ball on two
+supports rolls off a frictionless platen at ~0.1 N (bonds carry no moment) and the platen
+then never reaches the coarse body one layer spacing below (0.61 mm at d_e = 0.75 mm against
+0.225 mm of travel). No intact carved HCP sphere has such a ball, so the thesis's and YADE's
+scenes are unchanged. Optionally (``stress > 0``) the travel is counted from a seating load.
+
 Usage::
 
     res = SingleParticleCrushingTest(CrushingConfig()).run(progress=True)
@@ -102,7 +110,28 @@ class RunSection(ConfigModel):
     dt_safety: float = Field(0.5, gt=0.0, le=1.0, description="dt = dt_safety × P-wave step [-]")
     record_every: int = Field(100, ge=1, description="steps between force–displacement points")
     checkpoint_every: int = Field(20000, ge=1, description="steps between checkpoints (with a checkpoint path)")
+    pieces_every: int = Field(5000, ge=1, description="steps between counts of the main pieces (pieces_history)")
     threads: int | None = Field(None, ge=1, le=256, description="numba threads; None = engine default")
+
+
+class SeatingSection(ConfigModel):
+    """How the platens first take hold of the particle (the same for both builders).
+
+    The platens start at the particle's extreme ball surfaces along the loading axis. Balls
+    touching fewer than ``min_contacts`` others are removed first (they would roll off a
+    frictionless platen: bonds carry no moment); a no-op on every intact carved HCP sphere.
+    With ``stress > 0`` the platen travel is counted, as in a lab test, from the first time
+    the force reaches the seating load ``F_s = stress·d²``, and the test runs on to
+    ``max_strain`` beyond that point; a test not seated by ``max_approach·d`` of travel is
+    flagged ``seated = False`` and its zero put there.
+    """
+
+    min_contacts: int = Field(3, ge=0, le=12,
+                              description="balls touching fewer than this many others are removed, repeatedly [-]")
+    stress: float = Field(0.0, ge=0.0, le=1e9,
+                          description="seating load / d² [Pa]; 0 = travel counted from the start position")
+    max_approach: float = Field(0.03, gt=0.0, le=0.5,
+                                description="platen travel / d allowed before the seating load is reached [-]")
 
 
 class CrushingConfig(ConfigModel):
@@ -112,6 +141,7 @@ class CrushingConfig(ConfigModel):
     material: MaterialSection = MaterialSection()
     platen: PlatenSection = PlatenSection()
     run: RunSection = RunSection()
+    seating: SeatingSection = SeatingSection()
 
     @classmethod
     def from_toml(cls, path) -> "CrushingConfig":
@@ -148,14 +178,31 @@ class CrushingTestResult:
         ``(tensile, shear)`` bonds broken up to the peak.
     fragments : Fragments
         Connected components of the intact bonds at the end.
+    crack_pieces : Fragments
+        Pieces separated by the open cracks at the end
+        (:func:`~rockfill.breakage.fragments.find_crack_pieces`).
+    pieces_history : DataFrame
+        ``step, travel, displacement, bond_pieces, crack_pieces, bond_largest, crack_largest``
+        every ``run.pieces_every`` steps: main pieces (≥ 10 % of the volume) by both
+        definitions and the largest piece's volume fraction.
     wall_time : float
         Seconds spent stepping (all sessions of a resumed run).
     steps : int
         Steps done.
     history : DataFrame
-        ``step, time, displacement, force, force_bottom, tensile, shear`` every ``record_every`` steps.
+        ``step, time, travel, displacement, force, force_bottom, tensile, shear`` every
+        ``record_every`` steps; ``travel`` [m] from the start position, ``displacement`` [m]
+        from the seat (negative before it).
     dt : float
         Time step [s].
+    rule : str
+        Rule of ``find_failure`` that picked the peak.
+    seat : float
+        Platen travel at the seating load [m] (0 without one); the record starts there.
+    seated : bool
+        False if the seating load was not reached within ``seating.max_approach·d``.
+    removed_balls : int
+        Unsupported balls removed before the test (``seating.min_contacts``).
     """
 
     record: CrushingRecord
@@ -172,6 +219,17 @@ class CrushingTestResult:
     history: pd.DataFrame = field(default=None, repr=False)
     dt: float = float("nan")
     rule: str = ""
+    seat: float = 0.0
+    seated: bool = True
+    removed_balls: int = 0
+    crack_pieces: object = field(default=None, repr=False)
+    pieces_history: pd.DataFrame = field(default=None, repr=False)
+
+    @property
+    def main_pieces(self) -> tuple:
+        """``(intact-bond pieces, crack pieces)`` holding ≥ 10 % of the ball volume each."""
+        cp = self.crack_pieces
+        return (int(self.fragments.main_pieces(0.1).size), int(cp.main_pieces(0.1).size) if cp is not None else -1)
 
     @property
     def steps_per_second(self) -> float:
@@ -186,7 +244,11 @@ class CrushingTestResult:
                     broken_shear_end=int((self.breaks["mode"] == "shear").sum()),
                     n_fragments=self.fragments.n_fragments,
                     largest_fragments=[int(x) for x in self.fragments.ball_counts[:5]],
-                    steps=self.steps, dt=self.dt, wall_time=self.wall_time, rule=self.rule)
+                    steps=self.steps, dt=self.dt, wall_time=self.wall_time, rule=self.rule, seat=self.seat,
+                    seated=self.seated, removed_balls=self.removed_balls, main_pieces=self.main_pieces[0],
+                    crack_main_pieces=self.main_pieces[1],
+                    crack_largest_fraction=float(self.crack_pieces.volume_fractions[0])
+                    if self.crack_pieces is not None else float("nan"))
 
     def plot(self, ax=None):
         """Force–displacement curve with the broken-bond counts on a second axis (Fig. IV.13)."""
@@ -212,6 +274,19 @@ class CrushingTestResult:
 # ----------------------------------------------------------------------------- test
 
 _HIST_COLS = ("step", "time", "displacement", "force", "force_bottom", "tensile", "shear")
+_PIECE_COLS = ("step", "travel", "bond_pieces", "crack_pieces", "bond_largest", "crack_largest")
+
+
+def _piece_counts(scene):
+    """Main pieces (≥ 10 % of the volume) by intact bonds and by open cracks, and the largest fractions."""
+    from rockfill.breakage.fragments import find_crack_pieces, find_fragments
+
+    p, b = scene.particles, scene.bonds.list
+    pairs = np.stack([b.i, b.j], 1)
+    fb = find_fragments(p.radius, pairs, b.intact)
+    fc = find_crack_pieces(p.pos, p.radius, pairs, b.intact)
+    return (int(fb.main_pieces(0.1).size), int(fc.main_pieces(0.1).size), float(fb.volume_fractions[0]),
+            float(fc.volume_fractions[0]))
 
 
 class SingleParticleCrushingTest:
@@ -242,7 +317,7 @@ class SingleParticleCrushingTest:
         """The agglomerate of the config (flaws included)."""
         if self._agg is not None:
             return self._agg
-        from rockfill.breakage.agglomerates import build_agglomerate, build_agglomerate_yade
+        from rockfill.breakage.agglomerates import build_agglomerate, build_agglomerate_yade, drop_unsupported_balls
         from rockfill.breakage.flaws import delete_volume_fraction, insert_flaws
 
         a = self.config.agglomerate
@@ -253,6 +328,7 @@ class SingleParticleCrushingTest:
             agg = delete_volume_fraction(agg, a.flaw_volume_ratio, seed=a.seed).agglomerate
         if a.n_flaws > 0:
             agg = insert_flaws(agg, a.n_flaws, a.flaw_size, seed=a.seed + 1).agglomerate
+        agg = drop_unsupported_balls(agg, self.config.seating.min_contacts)
         if agg.n_balls < 2 or agg.n_bonds == 0:
             raise InputError("agglomerate has no bonds", source="agglomerate", field="ball_diameter",
                              value=a.ball_diameter, allowed="a ball much smaller than the agglomerate")
@@ -295,10 +371,37 @@ class SingleParticleCrushingTest:
             top = scene.add_wall(plane((ctr[0], ctr[1], ztop), (0, 0, -1), material=1, velocity=v, name="top"))
         return scene, top, bottom
 
-    def n_steps(self, dt: float) -> int:
-        """Steps until the platen travel reaches ``max_strain × d``."""
+    def n_steps(self, dt: float, seat: float = 0.0) -> int:
+        """Steps until the platen travel reaches ``seat + max_strain × d`` (``seat`` [m]: travel at seating)."""
         r = self.config.run
-        return int(math.ceil(r.max_strain * self.config.agglomerate.diameter / (r.loading_rate * dt) - 1e-9))
+        travel = seat + r.max_strain * self.config.agglomerate.diameter
+        return int(math.ceil(travel / (r.loading_rate * dt) - 1e-9))
+
+    def seating_force(self) -> float:
+        """Seating load ``F_s = seating.stress × d²`` [N] (0: travel counted from the start)."""
+        return self.config.seating.stress * self.config.agglomerate.diameter ** 2
+
+    def find_seat(self, rows) -> float | None:
+        """Platen travel [m] at which the force first reaches the seating load, from history rows.
+
+        Linear interpolation between the two records around the crossing; 0 without a
+        seating load; None while not yet seated (``max_approach·d`` of travel without the
+        load puts the seat there).
+        """
+        fs = self.seating_force()
+        if fs <= 0.0:
+            return 0.0
+        t = np.asarray(rows, float).reshape(-1, len(_HIST_COLS))
+        u, f = t[:, 2], t[:, 3]
+        hit = np.flatnonzero(f >= fs)
+        cap = self.config.seating.max_approach * self.config.agglomerate.diameter
+        if hit.size == 0:
+            return cap if u[-1] >= cap else None
+        i = int(hit[0])
+        if i == 0:
+            return float(u[0])
+        w = (fs - f[i - 1]) / (f[i] - f[i - 1])
+        return float(min(cap, u[i - 1] + w * (u[i] - u[i - 1])))
 
     # -- running
     def run(self, progress: bool = False, checkpoint=None, vtk_dir=None, vtk_every=None, *,
@@ -313,8 +416,8 @@ class SingleParticleCrushingTest:
             Checkpoint file; if it exists the run resumes from it (same results as an
             uninterrupted run), and it is rewritten every ``run.checkpoint_every`` steps.
         vtk_dir : path, optional
-            Folder for VTK frames (balls with ``broken_bonds`` and ``fragment`` fields,
-            platens) and a ``crush.pvd`` collection.
+            Folder for VTK frames (balls with ``broken_bonds``, ``fragment`` and ``crack_piece``
+            fields, platens) and a ``crush.pvd`` collection.
         vtk_every : int, optional
             Steps between frames (default: 50 frames over the run).
         stop_at_step : int, optional
@@ -330,6 +433,7 @@ class SingleParticleCrushingTest:
         ck = None if checkpoint is None else Path(checkpoint)
         hist_path = None if ck is None else ck.with_name(ck.name + ".history.npz")
         rows: list = []
+        pieces: list = []
         wall_prev = 0.0
         resumed = False
         if ck is not None and ck.exists():
@@ -341,6 +445,7 @@ class SingleParticleCrushingTest:
                 top, bottom = (int(x) for x in h["walls"])
                 wall_prev = float(h["wall_time"])
                 z_top0 = float(h["z_top0"])
+                pieces = [tuple(x) for x in np.array(h["pieces"]) if x[0] <= scene.step_count] if "pieces" in h else []
             except (OSError, KeyError, ValueError):
                 raise InputError("checkpoint without its history file", source=str(ck),
                                  allowed=str(hist_path)) from None
@@ -353,7 +458,10 @@ class SingleParticleCrushingTest:
             scene, top, bottom = self.build_scene()
             z_top0 = float(scene.wall_arrays.point[top, 2])
         dt = scene.dt
-        total = self.n_steps(dt)
+        seat = self.find_seat(rows) if rows else (0.0 if self.seating_force() <= 0 else None)
+        # unseated: run at least to the approach limit, then the seat decides the end
+        cap = self.config.seating.max_approach * self.config.agglomerate.diameter
+        total = self.n_steps(dt, cap if seat is None else seat)
         bonds = scene.bonds
         r = self.config.run
         v = r.loading_rate
@@ -369,6 +477,14 @@ class SingleParticleCrushingTest:
         if not rows:
             rows.append((0, 0.0, 0.0, 0.0, 0.0, 0, 0))
         scene.add_recorder(record, r.record_every)
+
+        def count_pieces(s):
+            pieces.append((s.step_count, max(0.0, z_top0 - float(s.wall_arrays.point[top, 2]) - v * s.dt),
+                           *_piece_counts(s)))
+
+        if not pieces:
+            count_pieces(scene)
+        scene.add_recorder(count_pieces, r.pieces_every)
         writer = None
         if vtk_dir is not None:
             from rockfill.dem.io.vtk import VtkSeriesWriter
@@ -385,6 +501,7 @@ class SingleParticleCrushingTest:
 
         def save():
             atomic_savez(hist_path, history=np.array(rows, float).reshape(-1, len(_HIST_COLS)),
+                          pieces=np.array(pieces, float).reshape(-1, len(_PIECE_COLS)),
                           config=np.frombuffer(cfg_json.encode(), np.uint8), walls=np.array([top, bottom]),
                           wall_time=np.array(wall_prev + (_time.perf_counter() - t0)), z_top0=np.array(z_top0))
             save_checkpoint(scene, ck)
@@ -404,6 +521,14 @@ class SingleParticleCrushingTest:
                 n = scene.run(nxt - scene.step_count)
                 if bar is not None:
                     bar.update(n)
+                if seat is None:
+                    seat = self.find_seat(rows)
+                    if seat is not None:
+                        total = self.n_steps(dt, seat)
+                        end = total if stop_at_step is None else min(total, int(stop_at_step))
+                        if bar is not None:
+                            bar.total = total
+                            bar.refresh()
                 if ck is not None and (scene.step_count % r.checkpoint_every == 0 or scene.step_count == end):
                     save()
         finally:
@@ -414,14 +539,17 @@ class SingleParticleCrushingTest:
             return None
         if rows[-1][0] != scene.step_count:
             record(scene)
-        return self._result(scene, rows, wall)
+        if pieces[-1][0] != scene.step_count:
+            count_pieces(scene)
+        return self._result(scene, rows, wall, self.find_seat(rows), pieces)
 
     def _write_frame(self, writer, scene, top, bottom):
-        from rockfill.breakage.fragments import find_fragments
+        from rockfill.breakage.fragments import find_crack_pieces, find_fragments
         from rockfill.dem.io.vtk import disc_surface, plane_surface
 
         p, b = scene.particles, scene.bonds.list
         frag = find_fragments(p.radius, np.stack([b.i, b.j], 1), b.intact)
+        cracks = find_crack_pieces(p.pos, p.radius, np.stack([b.i, b.j], 1), b.intact)
         w = scene.wall_arrays
         size = 1.5 * (self.config.agglomerate.carve_diameter or self.config.agglomerate.diameter)
         if self.config.platen.shape == "disc":
@@ -429,36 +557,52 @@ class SingleParticleCrushingTest:
         else:
             walls = [plane_surface(w.point[k], w.axis[k], size) for k in (bottom, top)]
         writer.write(scene.time, p.pos, p.radius, velocities=p.vel,
-                     fields={"broken_bonds": b.broken_per_ball(p.n), "fragment": frag.labels}, walls=walls)
+                     fields={"broken_bonds": b.broken_per_ball(p.n), "fragment": frag.labels,
+                             "crack_piece": cracks.labels}, walls=walls)
 
-    def _result(self, scene, rows, wall) -> CrushingTestResult:
-        from rockfill.breakage.fragments import find_fragments
+    def _result(self, scene, rows, wall, seat, pieces=()) -> CrushingTestResult:
+        from rockfill.breakage.fragments import find_crack_pieces, find_fragments
         from rockfill.lab.crushing import find_failure
 
         c = self.config
         hist = pd.DataFrame(np.array(rows, float), columns=list(_HIST_COLS))
         for k in ("step", "tensile", "shear"):
             hist[k] = hist[k].astype(np.int64)
+        # "travel": from the start position; "displacement": from the seat (as the lab records it)
+        seat = float(seat)
+        cap = c.seating.max_approach * c.agglomerate.diameter
+        seated = bool(self.seating_force() <= 0 or (hist["force"] >= self.seating_force()).any())
+        hist.insert(2, "travel", hist["displacement"].to_numpy())
+        hist["displacement"] = hist["travel"] - seat
+        on = hist[hist["displacement"] >= -1e-15]
         a = c.agglomerate
         agg = self._agg
         rec = CrushingRecord(
             particle_id=f"sim-d{a.diameter * 1e3:g}mm-de{a.ball_diameter * 1e3:g}mm-s{a.seed}",
-            diameter=a.diameter, displacement=hist["displacement"].to_numpy(), force=hist["force"].to_numpy(),
-            size_class="simulation", origin="simulation",
+            diameter=a.diameter, displacement=np.maximum(on["displacement"].to_numpy(), 0.0),
+            force=on["force"].to_numpy(), size_class="simulation", origin="simulation",
             meta=dict(loading_rate=c.run.loading_rate, n_balls=agg.n_balls, n_bonds=agg.n_bonds, seed=a.seed,
-                      ball_diameter=a.ball_diameter, builder=a.builder, dt=scene.dt))
+                      ball_diameter=a.ball_diameter, builder=a.builder, dt=scene.dt, seat=seat, seated=seated))
         fail = find_failure(rec)
         b = scene.bonds
         breaks = b.breaks_table()
-        peak_step = int(hist["step"].iloc[fail.index])
+        peak_step = int(on["step"].iloc[fail.index])
         upto = breaks[breaks["step"] < peak_step]
         frag = find_fragments(scene.particles.radius, np.stack([b.list.i, b.list.j], 1), b.list.intact)
+        cracks = find_crack_pieces(scene.particles.pos, scene.particles.radius, np.stack([b.list.i, b.list.j], 1),
+                                   b.list.intact)
+        ph = pd.DataFrame(np.array(pieces, float).reshape(-1, len(_PIECE_COLS)), columns=list(_PIECE_COLS))
+        for k in ("step", "bond_pieces", "crack_pieces"):
+            ph[k] = ph[k].astype(np.int64)
+        ph.insert(2, "displacement", ph["travel"] - seat)
         return CrushingTestResult(
             record=rec, peak_force=float(fail.force), strength=float(fail.force) / a.diameter ** 2,
             displacement_at_peak=float(fail.displacement), n_balls=int(scene.particles.n), n_bonds=int(b.list.k),
             breaks=breaks, broken_at_peak=(int((upto["mode"] == "tensile").sum()), int((upto["mode"] == "shear").sum())),
             fragments=frag, wall_time=float(wall), steps=int(scene.step_count), history=hist, dt=float(scene.dt),
-            rule=fail.rule)
+            rule=fail.rule, seat=seat, seated=seated and seat < cap * (1 - 1e-12) if self.seating_force() > 0
+            else True, removed_balls=int(agg.meta.get("unsupported_removed", 0)), crack_pieces=cracks,
+            pieces_history=ph)
 
 
 def run_crushing(config: CrushingConfig | dict | None = None, **kwargs) -> CrushingTestResult:
@@ -467,4 +611,4 @@ def run_crushing(config: CrushingConfig | dict | None = None, **kwargs) -> Crush
 
 
 __all__ = ["AgglomerateSection", "CrushingConfig", "CrushingTestResult", "MaterialSection", "PlatenSection",
-           "RunSection", "SingleParticleCrushingTest", "run_crushing"]
+           "RunSection", "SeatingSection", "SingleParticleCrushingTest", "run_crushing"]

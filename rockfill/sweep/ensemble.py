@@ -6,7 +6,10 @@ atomically to ``<out_dir>/rows/<key>.json`` as soon as it completes, so a killed
 where it stopped: rows already on disk are read, not run again.
 
 Scheduling is Dask's (``distributed.LocalCluster`` on this machine, or ``Client(address)``);
-``scheduler="serial"`` runs in this process, for tests and debugging.
+``scheduler="serial"`` runs in this process, for tests and debugging. Start a cluster's workers
+with one thread each (``dask worker ADDRESS --nthreads 1``, as the local cluster does): the
+engine's numba ``workqueue`` threading layer refuses parallel kernels launched from two Python
+threads of one process at once (``threads_per_task`` sets the numba threads inside a task).
 """
 
 from __future__ import annotations

@@ -60,3 +60,75 @@ def test_no_intact_bonds_gives_single_balls():
 def test_bad_inputs_raise(radii, bonds, intact):
     with pytest.raises(InputError):
         find_fragments(radii, bonds, intact)
+
+
+def _split_with_ligament(ligament):
+    agg = build_agglomerate(7.76e-3, 0.5e-3)
+    x = agg.positions[:, 0]
+    x0 = x[np.argmin(np.abs(x - x.mean()))] + 0.5e-3 / 4  # between lattice columns
+    xa, xb = agg.positions[agg.bonds[:, 0], 0], agg.positions[agg.bonds[:, 1], 0]
+    crossing = (xa - x0) * (xb - x0) < 0
+    zlow = np.minimum(agg.positions[agg.bonds[:, 0], 2], agg.positions[agg.bonds[:, 1], 2])
+    held = crossing & (zlow > agg.positions[:, 2].max() - ligament)
+    intact = ~crossing | held
+    return agg, x0, intact
+
+
+@pytest.mark.parametrize("ligament", [0.0, 2.0e-3])
+def test_open_crack_splits_even_across_a_ligament_of_crack_balls(ligament):
+    from rockfill.breakage.fragments import find_crack_pieces
+
+    agg, x0, intact = _split_with_ligament(ligament)
+    right = agg.positions[:, 0] > x0
+    opened = agg.positions.copy()
+    opened[right, 0] += 5e-6  # the crack opened by 5 µm
+    bonded = find_fragments(agg.radii, agg.bonds, intact)
+    cracked = find_crack_pieces(opened, agg.radii, agg.bonds, intact)
+    closed = find_crack_pieces(agg.positions, agg.radii, agg.bonds, intact)
+    assert closed.n_fragments == bonded.n_fragments  # closed cracks (balls still touching) do not cut
+    if ligament == 0.0:
+        assert bonded.main_pieces().size == 2 and cracked.main_pieces().size == 2
+        np.testing.assert_array_equal(np.sort(cracked.ball_counts), np.sort(bonded.ball_counts))
+    else:
+        # 2 mm of intact bonds hold the halves: one piece by bonds; the uncracked balls of the
+        # ligament still join them, so one piece by cracks too
+        assert bonded.n_fragments == 1
+        assert cracked.main_pieces().size == 1
+
+
+def test_crack_band_cuts_a_one_layer_ligament():
+    from rockfill.breakage.fragments import find_crack_pieces
+
+    # the halves held only by the in-layer bonds of one horizontal layer: every ligament ball
+    # also has open broken bonds to the layers above and below, so the crack band cuts it
+    agg = build_agglomerate(7.76e-3, 0.5e-3)
+    p, b = agg.positions, agg.bonds
+    x0 = p[np.argmin(np.abs(p[:, 0] - p[:, 0].mean())), 0] + 0.5e-3 / 4  # between lattice columns
+    crossing = (p[b[:, 0], 0] - x0) * (p[b[:, 1], 0] - x0) < 0
+    za, zb = p[b[:, 0], 2], p[b[:, 1], 2]
+    in_layer = crossing & np.isclose(za, zb, rtol=0, atol=1e-9)
+    levels = np.unique(np.round(za[in_layer], 9))
+    layer = levels[levels.size // 4]  # (at the equator the rim balls of the layer touch no other layer)
+    held = in_layer & np.isclose(za, layer, rtol=0, atol=1e-9)
+    assert held.sum() > 10
+    intact = ~crossing | held
+    opened = p.copy()
+    right = p[:, 0] > x0
+    opened[right, 0] += 5e-6
+    assert find_fragments(agg.radii, b, intact).n_fragments == 1
+    pieces = find_crack_pieces(opened, agg.radii, b, intact)
+    assert pieces.main_pieces().size == 2
+    assert pieces.ball_counts.sum() == agg.n_balls
+    # the pieces are the two sides, up to the ligament's crack balls (bonded to both sides,
+    # they join the larger one)
+    assert len(set(pieces.labels[~right])) == 1
+    assert abs(int(pieces.ball_counts[1]) - int(right.sum())) <= held.sum()
+
+
+def test_crack_pieces_bad_inputs():
+    from rockfill.breakage.fragments import find_crack_pieces
+
+    with pytest.raises(InputError, match="positions"):
+        find_crack_pieces(np.zeros((2, 2)), [1.0, 1.0], [[0, 1]], [False])
+    with pytest.raises(InputError, match="gap"):
+        find_crack_pieces(np.zeros((2, 3)), [1.0, 1.0], [[0, 1]], [False], gap=-1.0)

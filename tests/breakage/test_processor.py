@@ -155,3 +155,67 @@ def test_unbalanced_ratio_zero_without_contacts_and_settings_validated():
         BreakageSettings(criterion="nope")
     with pytest.raises(InputError):
         BreakageSettings(dynamic_dt_factor=2.0)
+
+
+def test_expansion_in_blocks_follows_the_schedule_and_ends_at_full_size():
+    s = squeezed_sphere()
+    s.particles.fixed[:] = 0
+    proc = BreakageProcessor(s, WeibullStrength(1.0, 2 * R), BreakageSettings(expansion_steps=10, expansion_every=4),
+                             rng=1)
+    rows, ss = proc.detect()
+    proc.break_rows(rows, ss)
+    sched = proc.expansions[0].radii[:, 0]
+    seen, ran = [], []
+    while proc.expansions:
+        ran.append(proc._expand_one_step(4))
+        seen.append(s.particles.radius[0])
+    assert ran == [4, 4, 2]  # 10 reduced steps in blocks of 4: the last block is short
+    assert np.allclose(seen, sched[[3, 7, 9]], rtol=1e-15)
+    assert np.allclose(s.particles.radius, R * FRAGMENT_RATIO, rtol=1e-15)
+
+
+def test_target_dt_above_the_sample_step_makes_every_sphere_heavier():
+    s = packed_scene(3)
+    m_true = s.particles.mass.copy()
+    dt0 = s.dt
+    proc = BreakageProcessor(s, WeibullStrength(1e9, 2 * R), BreakageSettings(density_scaling=True),
+                             dt_target=2.0 * dt0, rng=0)
+    assert s.dt == 2.0 * dt0 == proc.dt_normal
+    # P-wave step ∝ sqrt(m): twice the step needs four times the mass (radii all ~R)
+    assert np.all(s.particles.mass > 3.5 * m_true)
+    assert s.critical_timestep() * s.dt_safety == pytest.approx(2.0 * dt0, rel=1e-9)
+    s.run(50)  # and it runs stably at the target
+    assert np.isfinite(s.particles.pos).all()
+    # without scaling the default step is the scene's own and the masses stay true
+    s2 = packed_scene(3)
+    BreakageProcessor(s2, WeibullStrength(1e9, 2 * R), rng=0)
+    assert np.array_equal(s2.particles.mass, m_true) and s2.dt == pytest.approx(dt0)
+
+
+def test_event_log_survives_state_dict():
+    s = squeezed_sphere()
+    s.particles.fixed[:] = 0
+    proc = BreakageProcessor(s, WeibullStrength(1.0, 2 * R), BreakageSettings(expansion_steps=10), rng=1)
+    rows, ss = proc.detect()
+    proc.break_rows(rows, ss)
+    while proc.expansions:
+        s.run(proc._expand_one_step())
+    d = proc.state_dict()
+    other = BreakageProcessor(s, WeibullStrength(1.0, 2 * R), rng=5)
+    other.load_state_dict(d)
+    assert other.events == proc.events and len(other.events) == 1
+    t = other.events_table()
+    assert t["parent_diameter"].tolist() == [2 * R] and t["cn"].tolist() == [4]
+    assert other.total_broken == 1 and other.generations().tolist() == [1, 1]
+
+
+def test_expansion_time_sets_the_number_of_reduced_steps():
+    s = squeezed_sphere()
+    s.particles.fixed[:] = 0
+    dt = 1e-8
+    st = BreakageSettings(expansion_time=25 * 0.1 * dt, density_scaling=True)
+    proc = BreakageProcessor(s, WeibullStrength(1.0, 2 * R), st, dt_target=dt, rng=1)
+    proc.break_rows(*proc.detect())
+    assert proc.expansions[0].radii.shape[0] == 25
+    with pytest.raises(InputError):
+        BreakageSettings(expansion_time=0.0)

@@ -66,3 +66,34 @@ def test_scaled_rate_power_of_two_is_bit_for_bit():
 def test_bad_target():
     with pytest.raises(InputError, match="target_strength"):
         calibrate_strength(small(), -5.0)
+
+
+def test_scaling_t_and_c_only_keeps_the_moduli():
+    from rockfill.experiments.calibration import scale_bond_parameters
+    from rockfill.experiments.single_crushing import CrushingConfig
+
+    c = CrushingConfig()
+    s = scale_bond_parameters(c, 0.5, scale_young=False, scale_rate=True)
+    assert (s.material.tensile_strength, s.material.cohesion) == (0.5 * 20.6e6, 0.5 * 206e6)
+    assert (s.material.young, s.platen.young, s.run.loading_rate) == (6e9, 60e9, 0.02)
+    full = scale_bond_parameters(c, 0.5)
+    assert (full.material.young, full.platen.young) == (3e9, 30e9)
+
+
+def test_shipped_lattice_config_is_the_eq_iv16_scaling_of_table_iv3():
+    from pathlib import Path
+
+    import rockfill
+    from rockfill.experiments.single_crushing import CrushingConfig
+
+    cfg = Path(rockfill.__file__).parent / "data" / "configs" / "single_crushing_lattice.toml"
+    lat = CrushingConfig.from_toml(cfg)
+    ref = CrushingConfig()
+    assert lat.agglomerate.builder == "lattice" and ref.agglomerate.builder == "yade"
+    k = lat.material.tensile_strength / ref.material.tensile_strength
+    assert 0.3 < k < 1.0
+    # every group of Eq. IV.16 kept: E/t, c/t, platen/ball stiffness
+    assert lat.material.young / lat.material.tensile_strength == pytest.approx(6e9 / 20.6e6, rel=1e-12)
+    assert lat.material.cohesion / lat.material.tensile_strength == pytest.approx(10.0, rel=1e-12)
+    assert lat.platen.young / lat.material.young == pytest.approx(10.0, rel=1e-12)
+    assert lat.run == ref.run and lat.seating == ref.seating

@@ -148,9 +148,41 @@ def test_weibull_study_uses_the_lab_functions(tmp_path):
     from rockfill.lab.weibull import fit_weibull_lsq
 
     res = CS.run_study("weibull", tiny(), out_dir=tmp_path, realisations=5, scheduler="serial", progress=False)
-    assert len(res.runs) == 5 and res.runs["n_balls"].nunique() == 1
+    # same flawed size class: balls kept + unsupported balls removed is the same in every run
+    assert len(res.runs) == 5 and (res.runs["n_balls"] + res.runs["removed_balls"]).nunique() == 1
     f = res.findings
     assert f["max_lab_vs_test_strength"] < 1e-9  # thinned curves keep the peak
-    direct = fit_weibull_lsq(res.runs["strength"].to_numpy())
+    ok = CS.valid_tests(res.runs)
+    assert f["n_valid"] == ok.sum() >= 3 and f["n_runs"] == 5
+    direct = fit_weibull_lsq(res.runs["strength"][ok].to_numpy())
     assert f["m_lsq"] == pytest.approx(direct.m) and f["sigma0_lsq"] == pytest.approx(direct.sigma0)
     assert (tmp_path / "weibull_weibull.png").exists()
+
+
+def test_rev_rows_use_the_lattice_network_from_24_to_8000_balls():
+    from rockfill.experiments.single_crushing import SingleParticleCrushingTest
+
+    rows = CS.study_rows("rev")
+    assert all(r["overrides"]["agglomerate.builder"] == "lattice" for r in rows)
+    zero = [r for r in rows if r["orientation"] == 0.0]
+    ninety = [r for r in rows if r["orientation"] == 90.0]
+    assert len(zero) == 13 and 5 <= len(ninety) < len(zero)
+    assert min(r["ball_diameter"] for r in ninety) >= CS.REV_SECOND_ORIENTATION_FROM
+    cfg = CS.load_default_config()
+    counts = [SingleParticleCrushingTest(with_overrides(cfg, r["overrides"])).build_agglomerate().n_balls
+              for r in (zero[0], zero[-2], zero[-1])]
+    assert counts[0] == 24 and counts[1] == 6433 and counts[2] > 8000
+
+
+def test_assess_rev_settling_check_can_fail():
+    runs = pd.DataFrame({"main_pieces": [1] * 4})
+    n = [500, 2000, 6433, 8449]
+    summary = pd.DataFrame({"orientation": [0.0] * 4, "n_balls": n, "ball_diameter": [1e-3, 0.6e-3, 0.36e-3, 0.33e-3],
+                            "strength_mean": [15e6, 12e6, 11.4e6, 11.2e6], "peak_force_mean": [1.0] * 4})
+    f = CS.assess_study("rev", runs, summary)
+    assert f["check_settled_at_5000"] and f["max_balls"] == 8449
+    assert f["strength_spread_from_5000_0deg"] == pytest.approx(0.2 / 11.3)
+    summary["strength_mean"] = [15e6, 12e6, 11.4e6, 9.0e6]
+    assert not CS.assess_study("rev", runs, summary)["check_settled_at_5000"]
+    figs = CS.plot_study("rev", runs, summary, {})
+    assert set(figs) == {"strength"}

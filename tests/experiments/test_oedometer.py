@@ -1,9 +1,14 @@
-"""Virtual oedometer (SPEC C5) on a tiny sample: records, mass, resume, no-breakage run, config."""
+"""Virtual oedometer (SPEC C5) on a tiny sample: records, mass, resume, no-breakage run, config.
+
+All runs share one deposition (``deposit_cache``); the resume test restarts from the
+checkpoint the straight run wrote after its first level.
+"""
 
 import math
 import shutil
 
 import numpy as np
+import pandas as pd
 import pytest
 
 from rockfill.config import load_config
@@ -12,20 +17,31 @@ from rockfill.experiments.oedometer import (BreakageConfig, LoadingConfig, Oedom
                                             SampleConfig)
 
 
-def tiny(breakage=True, **b):
+def tiny(breakage=True, q_s=8e6, **b):
+    # q_s = 8 MPa: a few waves of breakage at the second level, not a burst of hundreds
     return OedometerConfig(
         name="tiny",
         sample=SampleConfig(n_balls=30, container_diameter=9e-3, seed=5),
         loading=LoadingConfig(increment=1.5e6, final_stress=3e6, deposit_gravity=2000.0, max_wall_speed=0.05,
                               max_level_time=0.03),
-        breakage=BreakageConfig(enabled=breakage, density_scaling=True, q_s=5e6, quiet_time=2e-4,
-                                expansion_steps=30, detect_every=100, **b))
+        breakage=BreakageConfig(enabled=breakage, density_scaling=True, q_s=q_s, quiet_time=2e-4,
+                                max_dynamic_time=2e-4, expansion_steps=30, detect_every=100, **b))
 
 
 @pytest.fixture(scope="module")
-def straight(tmp_path_factory):
+def deposit(tmp_path_factory):
+    return tmp_path_factory.mktemp("deposit")
+
+
+@pytest.fixture(scope="module")
+def straight(tmp_path_factory, deposit):
     d = tmp_path_factory.mktemp("straight")
-    return OedometerTest(tiny()).run(checkpoint=d / "ck"), d
+
+    def keep_first(row):
+        if row["level"] == 1:
+            shutil.copytree(d / "ck", d / "ck1")
+
+    return OedometerTest(tiny()).run(checkpoint=d / "ck", deposit_cache=deposit, progress=keep_first), d
 
 
 def test_records_every_step_and_mass_conserved(straight):
@@ -56,17 +72,40 @@ def test_no_fragment_below_comminution_limit(straight):
     assert res.diameters.max() <= d0_max
 
 
-def test_resume_is_exact(straight, tmp_path):
+def test_resume_is_exact(straight):
     res, d = straight
-    part = OedometerTest(tiny()).run(checkpoint=tmp_path / "ck", max_levels=1)
-    assert len(part.curve) == 2
-    again = OedometerTest(tiny()).run(checkpoint=tmp_path / "ck", resume=True)
-    cols = ["sigma_v", "e", "n_particles", "broken_total", "height"]
+    again = OedometerTest(tiny()).run(checkpoint=d / "ck1", resume=True)
+    assert len(again.curve) == 3
+    cols = ["sigma_v", "e", "n_particles", "broken_total", "height", "steps"]
     assert np.array_equal(again.curve[cols].to_numpy(), res.curve[cols].to_numpy())
+    # the breakage log survives the checkpoint: every event since the start, as in the straight run
+    assert len(res.events) > 0 and again.events == res.events
+    written = again.write(d / "again")
+    ev = pd.read_csv(d / "again" / "events.csv")
+    assert d / "again" / "events.csv" in written
+    assert len(ev) == res.curve["broken_total"].iloc[-1]
+    assert ev["parent_diameter"].min() > 0 and (ev["cn"] >= 2).all()
 
 
-def test_run_without_breakage_keeps_the_balls():
-    res = OedometerTest(tiny(breakage=False)).run()
+def test_cached_deposition_is_the_same_sample(straight, deposit):
+    res, _ = straight
+    assert len(list(deposit.glob("deposit_*.npz"))) == 1
+    t = OedometerTest(tiny())
+    s = t.build(cache=deposit)
+    fresh = OedometerTest(tiny())
+    fresh.build()
+    assert np.array_equal(s.particles.pos, fresh.scene.particles.pos)
+    assert s.step_count == fresh.scene.step_count and t.height() == fresh.height()
+    assert t.height() == res.curve["height"].iloc[0]
+    # the key ignores the load steps but not the sample
+    assert OedometerTest(tiny(q_s=1e7)).deposit_key() == t.deposit_key()
+    other = tiny()
+    other = other.model_copy(update=dict(sample=SampleConfig(n_balls=31, container_diameter=9e-3, seed=5)))
+    assert OedometerTest(other).deposit_key() != t.deposit_key()
+
+
+def test_run_without_breakage_keeps_the_balls(deposit):
+    res = OedometerTest(tiny(breakage=False)).run(deposit_cache=deposit, max_levels=1)
     assert set(res.curve["n_particles"]) == {30}
     assert res.curve["broken_total"].iloc[-1] == 0
 
@@ -84,3 +123,28 @@ def test_config_validated_from_toml(tmp_path):
     p.write_text('[sample]\nn_ball = 3\n')
     with pytest.raises(InputError, match="unknown field"):
         load_config(OedometerConfig, p)
+
+
+def test_compare_runs_measures_e_and_gradation_differences(straight):
+    import dataclasses
+
+    from rockfill.experiments.oedometer_studies import compare_runs
+
+    res, _ = straight
+    sizes = np.array([1.5e-3, 2.0e-3, 2.5e-3])
+    same = compare_runs(res, res, sizes=sizes)
+    assert same.levels == 3 and same.e_max_rel == 0.0 and same.passing_max_abs == 0.0
+    # 10 % more void and 10 % more passing in a doctored copy
+    c = res.curve.copy()
+    c["e"] *= 1.1
+    g = res.gradation.copy()
+    g["passing_mass"] *= 1.1
+    other = dataclasses.replace(res, curve=c, gradation=g)
+    d = compare_runs(other, res, sizes=sizes, min_passing=0.0)
+    assert d.e_max_rel == pytest.approx(0.1, rel=1e-12)
+    ok = d.passing_b > 0
+    assert np.allclose(d.passing_a[ok] / d.passing_b[ok], 1.1)
+    assert d.passing_max_rel == pytest.approx(0.1, rel=1e-9)
+    with pytest.raises(InputError):
+        compare_runs(res, dataclasses.replace(res, curve=res.curve.assign(target=res.curve["target"] * 2)),
+                     sizes=sizes)

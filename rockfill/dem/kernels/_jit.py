@@ -36,6 +36,14 @@ if CACHE and not os.environ.get("NUMBA_CACHE_DIR"):
     _base = Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache"))
     numba.config.CACHE_DIR = str(_base / "rockfill-numba" / SOURCE_HASH)
 
+# workqueue unless the user chose a threading layer: TBB's and OpenMP's workers spin
+# between the ~5 short parallel kernels of a step; on a shared 2-core machine (load 8)
+# 2-thread steps of a 10k-sphere pack took 1.3-3x (TBB) and 17x (OpenMP) the wall time
+# of workqueue's. workqueue refuses parallel kernels launched from two Python threads at
+# once; rockfill runs one scene per process.
+if not os.environ.get("NUMBA_THREADING_LAYER"):
+    numba.config.THREADING_LAYER = "workqueue"
+
 # fastmath stays off: it would let LLVM drop the NaN checks the run relies on to stop
 # an unstable simulation, and reorder sums between builds.
 _BASE = dict(cache=CACHE, nogil=True, fastmath=False, error_model="numpy")

@@ -200,11 +200,10 @@ def _pair_contact(law, c, pos, vel, angvel, radius, mass, material, mats, ci, cj
 @inline
 def _add_flat(p, sign, fx, fy, fz, cx, cy, cz, pos, out_f, out_t):
     # the same operations, in the same order, as gather_forces: results are bit-identical
+    # a zero force adds nothing (the sums are never -0.0): no test, no branch
     gx = sign * fx
     gy = sign * fy
     gz = sign * fz
-    if gx == 0.0 and gy == 0.0 and gz == 0.0:
-        return
     q = p
     lx = cx - pos[q]
     ly = cy - pos[q + _U1]
@@ -379,6 +378,12 @@ def gather_forces(ptr, ent, force, cpoint, pos, out_f, out_t, accumulate):
     ``ent[ptr[p]:ptr[p+1]]`` lists the contacts of sphere ``p``: ``c >= 0`` where ``p`` is
     body ``j`` (force ``+force[c]``), ``-(c+1)`` where it is body ``i`` (``-force[c]``).
     Torque ``(x_c - x_p) × f``.
+
+    Notes
+    -----
+    Branch-free per entry (the two tests it had, which side and whether the candidate
+    touches, were mispredicted about half of the time): 1000 -> 456 µs of CPU on the
+    10 976-sphere FCC scene (122 k entries), bit-identical sums.
     """
     frc_ = _flat(force)
     cpt_ = _flat(cpoint)
@@ -405,18 +410,15 @@ def gather_forces(ptr, ent, force, cpoint, pos, out_f, out_t, accumulate):
         py = pos_[q + _U1]
         pz = pos_[q + _U2]
         for k in range(ptr[p], ptr[p + 1]):
+            # branch-free: the side (i or j) and whether the candidate touches are coin
+            # flips; a zero force adds nothing (the sums are never -0.0), so no test
             e = ent[k]
-            if e >= 0:
-                c = _U3 * _U(e)
-                sign = 1.0
-            else:
-                c = _U3 * _U(-e - 1)
-                sign = -1.0
+            neg = e >> 63  # -1 where p is body i, else 0
+            c = _U3 * _U(e ^ neg)  # ~e = -e - 1
+            sign = 1.0 + 2.0 * neg
             gx = sign * frc_[c]
             gy = sign * frc_[c + _U1]
             gz = sign * frc_[c + _U2]
-            if gx == 0.0 and gy == 0.0 and gz == 0.0:
-                continue
             lx = cpt_[c] - px
             ly = cpt_[c + _U1] - py
             lz = cpt_[c + _U2] - pz
@@ -435,10 +437,14 @@ def gather_forces(ptr, ent, force, cpoint, pos, out_f, out_t, accumulate):
 
 
 @kernel
-def sum_wall_forces(cj, real, force, fn, deltas, nwall, out_f):
-    """Total force on each wall [N] and the sum of secant normal stiffnesses ``fn/δ`` [N/m]."""
-    k = np.zeros(nwall)
+def sum_wall_forces(cj, real, force, fn, deltas, nwall, out_f, out_k):
+    """Total force on each wall [N] into ``out_f``; sum of secant stiffnesses ``fn/δ`` [N/m] into ``out_k``.
+
+    The outputs are arguments, not a returned array: boxing a returned array (numba
+    unpickles its dtype at every call) cost more than the loop on a scene with 6 walls.
+    """
     for w in range(nwall):
+        out_k[w] = 0.0
         for a in range(3):
             out_f[w, a] = 0.0
     for c in range(cj.shape[0]):
@@ -447,8 +453,7 @@ def sum_wall_forces(cj, real, force, fn, deltas, nwall, out_f):
             for a in range(3):
                 out_f[w, a] += force[c, a]
             if deltas[c] > 0.0:
-                k[w] += fn[c] / deltas[c]
-    return k
+                out_k[w] += fn[c] / deltas[c]
 
 
 @kernel
