@@ -23,7 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
-from rockfill.config import load_config, with_overrides
+from rockfill.config import load_config, parse_overrides, with_overrides
 from rockfill.experiments.oedometer import OedometerConfig, OedometerTest
 from rockfill.experiments.oedometer_studies import QUICK
 
@@ -80,14 +80,7 @@ def main(argv=None):
         over["output.directory"] = str(a.out)
     else:
         over["output.vtk_every"] = 0  # no stray VTK folder in the working directory
-    for kv in a.set:
-        k, v = kv.split("=", 1)
-        import ast
-
-        try:
-            over[k] = ast.literal_eval(v)
-        except (ValueError, SyntaxError):
-            over[k] = v
+    over.update(parse_overrides(a.set))
     cfg = with_overrides(cfg, over)
     b = cfg.breakage
     print(f"{cfg.name}: {cfg.sample.n_balls} balls, {cfg.loading.precompression / 1e3:.0f} kPa -> "

@@ -74,3 +74,24 @@ def with_overrides(cfg: M, overrides: dict) -> M:
             raise InputError("unknown field in override", field=key)
         node[parts[-1]] = value
     return validate_config(type(cfg), data, source="override")
+
+
+def parse_overrides(items) -> dict:
+    """``["section.field=value", ...]`` (command-line ``--set``) → overrides for :func:`with_overrides`.
+
+    Values are Python literals where they parse as one (``3``, ``1e-3``, ``True``, ``"q_cn"``),
+    plain strings otherwise. An item without ``=`` is an InputError.
+    """
+    import ast
+
+    out = {}
+    for item in items:
+        key, sep, value = str(item).partition("=")
+        if not sep or not key.strip():
+            raise InputError("override must be section.field=value", field="--set", value=item,
+                             allowed="section.field=value")
+        try:
+            out[key.strip()] = ast.literal_eval(value.strip())
+        except (ValueError, SyntaxError):
+            out[key.strip()] = value.strip()
+    return out

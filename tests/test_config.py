@@ -48,3 +48,13 @@ def test_overrides_are_validated():
         with_overrides(cfg, {"platen.velocity": -1})
     with pytest.raises(InputError, match="unknown field"):
         with_overrides(cfg, {"platen.speed": 1})
+
+
+def test_parse_overrides_literals_strings_and_bad_items():
+    from rockfill.config import parse_overrides
+
+    assert parse_overrides(["loading.final_stress=8e6", "breakage.criterion=q_oct",
+                            "breakage.density_scaling=False"]) == {
+        "loading.final_stress": 8e6, "breakage.criterion": "q_oct", "breakage.density_scaling": False}
+    with pytest.raises(InputError, match="section.field=value"):
+        parse_overrides(["loading.final_stress"])

@@ -29,7 +29,6 @@ Prints, PASS/FAIL against ``--tol`` (5 %):
 from __future__ import annotations
 
 import argparse
-import ast
 import json
 import sys
 import time
@@ -39,7 +38,7 @@ from types import SimpleNamespace
 import numpy as np
 import pandas as pd
 
-from rockfill.config import load_config, with_overrides
+from rockfill.config import load_config, parse_overrides, with_overrides
 from rockfill.experiments.oedometer import OedometerConfig, OedometerTest
 from rockfill.experiments.oedometer_studies import compare_runs
 
@@ -71,12 +70,7 @@ def main(argv=None) -> int:
     container = max(container, 3.0 * base.sample.grading()[1])
     over = {"sample.n_balls": a.balls, "sample.container_diameter": container, "sample.seed": a.seed,
             "loading.final_stress": a.final, "output.vtk_every": 0}
-    for kv in a.set:
-        key, value = kv.split("=", 1)
-        try:
-            over[key] = ast.literal_eval(value)
-        except (ValueError, SyntaxError):
-            over[key] = value
+    over.update(parse_overrides(a.set))
     results, info = {}, {}
     runs = [("scaled", {"breakage.density_scaling": True}), ("unscaled", {"breakage.density_scaling": False})]
     if a.noise:
