@@ -27,8 +27,9 @@ from pathlib import Path
 import numpy as np
 
 from rockfill.breakage.strength import TABLE_V2
+from rockfill.config import load_config
 from rockfill.experiments.oedometer import OedometerConfig
-from rockfill.experiments.oedometer_studies import run_study
+from rockfill.experiments.oedometer_studies import QUICK, run_study
 from rockfill.lab.compression import find_yield_point, fit_post_yield_slope
 from rockfill.lab.fractal import developed_size_range, fractal_dimension_count
 
@@ -84,42 +85,91 @@ def ncl_checks(res, dn, sizes_initial_min=None):
     return out
 
 
+CONFIGS = Path(__file__).resolve().parents[1] / "rockfill" / "data" / "configs"
+
+
+def size_config(dn):
+    """The shipped config of one sample size (Tables V.2–V.3, density scaling on)."""
+    return load_config(OedometerConfig, CONFIGS / f"oedometer_dn{dn:g}.toml")
+
+
+def final_stress_for(dn, final_2p5):
+    """The same normalised final stress σ_v/σ_0 for every size (σ_0 of Table V.2)."""
+    return final_2p5 * TABLE_V2[dn].characteristic_stress / TABLE_V2[2.5].characteristic_stress
+
+
+def nobreak_spread(curves, stresses):
+    """Largest relative spread of e between the no-breakage curves at the given σ_v [Pa]."""
+    worst = 0.0
+    for s in stresses:
+        es = [float(np.interp(np.log(s), np.log(c["sigma_v"][c["level"] > 0]), c["e"][c["level"] > 0]))
+              for c in curves]
+        worst = max(worst, float(np.ptp(es) / np.mean(es)))
+    return worst
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--quick", action="store_true")
     ap.add_argument("--sizes", action="store_true")
     ap.add_argument("--criteria", action="store_true")
+    ap.add_argument("--final", type=float, default=None,
+                    help="final σ_v of the d_n = 2.5 mm run [Pa] (16e6; --quick: 4e6); the 5 and 10 mm runs "
+                         "stop at the same σ_v/σ_0")
     ap.add_argument("--out", default="validation_out/oedometer")
     a = ap.parse_args(argv)
     out = Path(a.out)
     t0 = time.perf_counter()
-    base = OedometerConfig(name="dn2.5")
-    res = run_study({"dn2.5mm": {}, "dn2.5mm_nobreak": {"breakage.enabled": False}}, base, out_dir=out / "main",
-                    quick=a.quick)
+    a.final = a.final or (QUICK["loading.final_stress"] if a.quick else 16e6)
+    base = size_config(2.5)
+    res = run_study({"dn2.5mm": {"loading.final_stress": a.final},
+                     "dn2.5mm_nobreak": {"breakage.enabled": False, "loading.final_stress": a.final}},
+                    base, out_dir=out / "main", quick=a.quick)
     r = res["dn2.5mm"]
     c = r.curve
     print(f"d_n = 2.5 mm: {int(c['n_particles'].iloc[-1])} particles, {int(c['broken_total'].iloc[-1])} breakages, "
           f"{c['steps'].sum()} steps, {c['wall_time'].sum():.0f} s, final σ_v {c['sigma_v'].iloc[-1] / 1e6:.2f} MPa")
-    ncl_checks(r, 2.5)
+    main_checks = ncl_checks(r, 2.5)
     nb = res["dn2.5mm_nobreak"].curve
     line("breakage lowers e at the last step", bool(c["e"].iloc[-1] < nb["e"].iloc[-1]),
          f"e = {c['e'].iloc[-1]:.3f} vs {nb['e'].iloc[-1]:.3f} without breakage")
     if a.sizes:
-        rs = run_study({f"dn{dn:g}mm": {"sample.nominal_diameter": dn * 1e-3} for dn in (2.5, 5.0, 10.0)} |
-                       {f"dn{dn:g}mm_nobreak": {"sample.nominal_diameter": dn * 1e-3, "breakage.enabled": False}
-                        for dn in (2.5, 5.0, 10.0)}, base, out_dir=out / "sizes", quick=a.quick)
-        sy = [ncl_checks(rs[f"dn{dn:g}mm"], dn).get("sigma_y", np.nan) for dn in (2.5, 5.0, 10.0)]
-        line("yield order 2.5 > 5 > 10 mm", bool(sy[0] > sy[1] > sy[2]), [f"{s / 1e6:.2f} MPa" for s in sy])
-        e_nb = [rs[f"dn{dn:g}mm_nobreak"].curve["e"].iloc[-1] for dn in (2.5, 5.0, 10.0)]
-        line("no-breakage NCLs almost coincide (final e within 10 %)", bool(np.ptp(e_nb) < 0.1 * np.mean(e_nb)), e_nb)
+        sy, nbc = [], []
+        for dn in (2.5, 5.0, 10.0):
+            if dn == 2.5:
+                nbd, checks = nb, main_checks
+            else:
+                fin = final_stress_for(dn, a.final)
+                # the same number of load steps up to the same σ_v/σ_0 in a quick run
+                inc = {"loading.increment": final_stress_for(dn, QUICK["loading.increment"])} if a.quick else {}
+                rs = run_study({f"dn{dn:g}mm": {"loading.final_stress": fin} | inc,
+                                f"dn{dn:g}mm_nobreak": {"breakage.enabled": False, "loading.final_stress": a.final}},
+                               size_config(dn), out_dir=out / "sizes", quick=a.quick)
+                nbd = rs[f"dn{dn:g}mm_nobreak"].curve
+                print(f"--- d_n = {dn:g} mm (to {fin / 1e6:.2f} MPa)")
+                checks = ncl_checks(rs[f"dn{dn:g}mm"], dn)
+            nbc.append(nbd)
+            sy.append(checks.get("sigma_y", float("nan")))
+        ok = None if np.isnan(sy).any() else bool(sy[0] > sy[1] > sy[2])
+        line("yield order 2.5 > 5 > 10 mm", ok, [f"{s / 1e6:.2f} MPa" for s in sy])
+        top = min(float(cc["sigma_v"].iloc[-1]) for cc in nbc)
+        spread = nobreak_spread(nbc, np.geomspace(1e6, top, 4))
+        line("no-breakage NCLs almost coincide (e within 5 % from 1 MPa on)", spread < 0.05, f"max spread {spread:.1%}")
     else:
         line("yield order 2.5 > 5 > 10 mm", None, "run with --sizes")
     if a.criteria:
-        rc = run_study({k: {"breakage.criterion": k} for k in ("q_cn", "q_oct", "sigma_fm", "sigma1", "p")}, base,
+        rc = run_study({k: {"breakage.criterion": k, "loading.final_stress": a.final}
+                        for k in ("q_cn", "q_oct", "sigma_fm", "sigma1", "p")}, base,
                        out_dir=out / "criteria", quick=a.quick)
         big = {k: int((v.diameters >= 0.5 * 2.5e-3).sum()) for k, v in rc.items()}
         line("q_CN keeps more large particles (d ≥ d_n/2) than q_oct and σ_Fm",
              big["q_cn"] > big["q_oct"] and big["q_cn"] > big["sigma_fm"], big)
+        top = float(TABLE_V2[2.5].grading[0])
+        for k in ("sigma1", "p"):
+            d = rc[k].diameters
+            f = fractal_dimension_count(d, d_range=developed_size_range(d, top=top))
+            line(f"{k}: no fractal gradation (D outside 2.3–3.0 or r² < 0.98)", not (2.3 <= f.D <= 3.0 and f.r2 >= 0.98),
+                 f"D = {f.D:.2f}, r² = {f.r2:.3f}")
     else:
         line("criteria comparison", None, "run with --criteria")
     print(f"total {time.perf_counter() - t0:.0f} s")
