@@ -116,6 +116,8 @@ def main(argv=None):
     ap.add_argument("--final", type=float, default=None,
                     help="final σ_v of the d_n = 2.5 mm run [Pa] (16e6; --quick: 4e6); the 5 and 10 mm runs "
                          "stop at the same σ_v/σ_0")
+    ap.add_argument("--criteria-particles", type=int, default=2500,
+                    help="--criteria: stop each criterion's run at this particle count (or at --final)")
     ap.add_argument("--out", default="validation_out/oedometer")
     a = ap.parse_args(argv)
     out = Path(a.out)
@@ -158,7 +160,10 @@ def main(argv=None):
     else:
         line("yield order 2.5 > 5 > 10 mm", None, "run with --sizes")
     if a.criteria:
-        rc = run_study({k: {"breakage.criterion": k, "loading.final_stress": a.final}
+        # as the thesis (Ch. V §5.1): each criterion's run ends once the sample holds many
+        # particles over a wide range of sizes, at whatever stress that happens
+        cap = {} if a.quick else {"loading.max_particles": a.criteria_particles}
+        rc = run_study({k: {"breakage.criterion": k, "loading.final_stress": a.final} | cap
                         for k in ("q_cn", "q_oct", "sigma_fm", "sigma1", "p")}, base,
                        out_dir=out / "criteria", quick=a.quick)
         big = {k: int((v.diameters >= 0.5 * 2.5e-3).sum()) for k, v in rc.items()}

@@ -109,6 +109,9 @@ class LoadingConfig(ConfigModel):
     precompression: float = Field(30e3, gt=0)
     increment: float = Field(125e3, gt=0)
     final_stress: float = Field(16e6, gt=0)
+    # the thesis stops its criteria runs "when there is a large number of particles covering a
+    # wide range of sizes" (Ch. V §5.1), at a different stress for each criterion
+    max_particles: int | None = Field(None, ge=1)
     max_wall_speed: float | None = Field(None, gt=0)
     servo_gain: float = Field(0.05, gt=0, le=1)
     stress_tolerance: float = Field(0.01, gt=0, lt=0.5)
@@ -614,6 +617,8 @@ class OedometerTest:
                 self._save(ck, k + 1, rows)
             if progress is not None:
                 progress(rows["curve"][-1])
+            if c.loading.max_particles is not None and self.scene.particles.n >= c.loading.max_particles:
+                break
         return self._result(rows)
 
     def _save(self, ck: Path, next_level, rows):

@@ -148,3 +148,15 @@ def test_compare_runs_measures_e_and_gradation_differences(straight):
     with pytest.raises(InputError):
         compare_runs(res, dataclasses.replace(res, curve=res.curve.assign(target=res.curve["target"] * 2)),
                      sizes=sizes)
+
+
+def test_stops_once_the_particle_count_is_reached(straight, deposit):
+    # one more level than the straight run, but a cap the second level's breakage passes
+    res, _ = straight
+    n2 = int(res.curve["n_particles"].iloc[-1])
+    cfg = tiny()
+    cfg = cfg.model_copy(update={"loading": cfg.loading.model_copy(update={"final_stress": 4.5e6,
+                                                                           "max_particles": n2})})
+    capped = OedometerTest(cfg).run(deposit_cache=deposit)
+    assert list(capped.curve["level"]) == [0, 1, 2]
+    assert int(capped.curve["n_particles"].iloc[-1]) >= n2
