@@ -35,6 +35,7 @@ from dataclasses import dataclass, fields
 import numpy as np
 
 from rockfill.breakage.replacement import FRAGMENT_RATIO
+from rockfill.dem.measure import StressInvariants, compute_stress_invariants
 from rockfill.errors import InputError
 
 
@@ -132,23 +133,17 @@ def stress_state_from_tensors(stress, cn, diameter, fmax, *, tension_positive: b
         raise InputError("stress must have shape (N, 3, 3)", field="stress", value=s.shape)
     if not np.all(np.isfinite(s)):
         raise InputError("stress tensor is not finite", field="stress", allowed="finite")
-    sym = 0.5 * (s + np.swapaxes(s, 1, 2))
-    ev = np.linalg.eigvalsh(sym)  # ascending
-    if tension_positive:
-        ev = -ev[:, ::-1]
-    # ev now compression positive, ascending: ev[:, 2] is the major principal stress
-    s3, s2, s1 = ev[:, 0], ev[:, 1], ev[:, 2]
-    ssum = (s1 - s2) ** 2 + (s2 - s3) ** 2 + (s1 - s3) ** 2
+    return stress_state_from_invariants(compute_stress_invariants(s if tension_positive else -s), cn, diameter, fmax)
+
+
+def stress_state_from_invariants(inv: StressInvariants, cn, diameter, fmax) -> StressState:
+    """Stress indices from invariants already computed (:func:`rockfill.dem.measure.compute_stress_invariants`).
+
+    Parameters as :func:`stress_state_from_tensors`; ``inv`` is compression positive.
+    """
     d = np.asarray(diameter, dtype=float)
-    return StressState(
-        p=(s1 + s2 + s3) / 3.0,
-        q=np.sqrt(0.5 * ssum),
-        q_oct=np.sqrt(ssum) / 3.0,
-        sigma1=s1,
-        fmax_d2=np.asarray(fmax, dtype=float) / d**2,
-        cn=cn,
-        diameter=d,
-    )
+    return StressState(p=inv.p, q=inv.q, q_oct=inv.q_oct, sigma1=inv.sigma1,
+                       fmax_d2=np.asarray(fmax, dtype=float) / d**2, cn=cn, diameter=d)
 
 
 @dataclass(frozen=True)

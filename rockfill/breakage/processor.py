@@ -43,7 +43,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from rockfill.breakage.criteria import CRITERIA, CriterionParams, StressState, detect_breakage
+from rockfill.breakage.criteria import CRITERIA, CriterionParams, detect_breakage, stress_state_from_invariants
 from rockfill.breakage.replacement import FRAGMENT_RATIO, expansion_radii, split_particles
 from rockfill.breakage.strength import WeibullStrength
 from rockfill.dem.measure import compute_particle_stress, count_contacts, normal_force_magnitudes
@@ -232,10 +232,8 @@ def compute_sphere_stresses(scene, *, include_walls: bool = True) -> ParticleStr
         np.maximum.at(fmax, i, fn)
         sph = j >= 0
         np.maximum.at(fmax, j[sph], fn[sph])
-    inv = ps.invariants
-    d = 2.0 * p.radius
-    # the formulas of criteria.stress_state_from_tensors, from the eigenvalues already at hand
-    st = StressState(p=inv.p, q=inv.q, q_oct=inv.q_oct, sigma1=inv.sigma1, fmax_d2=fmax / d ** 2, cn=cn, diameter=d)
+    inv = ps.invariants  # one eigen-decomposition for the criteria and the split axes
+    st = stress_state_from_invariants(inv, cn, 2.0 * p.radius, fmax)
     return ParticleStressState(np.asarray(ps.tensor), st, np.asarray(inv.minor_axis))
 
 
