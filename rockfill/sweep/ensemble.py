@@ -7,9 +7,11 @@ where it stopped: rows already on disk are read, not run again.
 
 Scheduling is Dask's (``distributed.LocalCluster`` on this machine, or ``Client(address)``);
 ``scheduler="serial"`` runs in this process, for tests and debugging. Start a cluster's workers
-with one thread each (``dask worker ADDRESS --nthreads 1``, as the local cluster does): the
-engine's numba ``workqueue`` threading layer refuses parallel kernels launched from two Python
-threads of one process at once (``threads_per_task`` sets the numba threads inside a task).
+with one thread each (``dask worker ADDRESS --nthreads 1``, as the local cluster does): a task
+is one simulation whose kernels already use ``threads_per_task`` numba threads, and numba's
+``workqueue`` layer (the fallback where OpenMP is missing) refuses parallel kernels launched
+from two Python threads of one process at once. Local workers are spawned processes: GNU
+OpenMP, the engine's threading layer, does not survive a fork after a parallel region.
 """
 
 from __future__ import annotations

@@ -36,13 +36,19 @@ if CACHE and not os.environ.get("NUMBA_CACHE_DIR"):
     _base = Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache"))
     numba.config.CACHE_DIR = str(_base / "rockfill-numba" / SOURCE_HASH)
 
-# workqueue unless the user chose a threading layer: TBB's and OpenMP's workers spin
-# between the ~5 short parallel kernels of a step; on a shared 2-core machine (load 8)
-# 2-thread steps of a 10k-sphere pack took 1.3-3x (TBB) and 17x (OpenMP) the wall time
-# of workqueue's. workqueue refuses parallel kernels launched from two Python threads at
-# once; rockfill runs one scene per process.
+# OpenMP with passive waiting unless the user chose a threading layer. Measured on this
+# 2-core machine at load 7 (an empty parallel kernel, per call): workqueue 22 µs with one
+# thread and 36 µs with two (it hands even a one-thread loop to a worker and waits for
+# it; a step runs ~5 parallel kernels, so a 200-sphere step spent ~80 % of its time
+# there); OpenMP 1.8 µs / 51 µs with its default spinning workers, 2.1 µs / 9.9 µs with
+# OMP_WAIT_POLICY=PASSIVE; TBB 1.9 µs / 1 ms (its workers spin). Where libgomp is missing
+# numba falls back to workqueue. GNU OpenMP is not fork-safe after a parallel region:
+# rockfill's Dask workers are spawned, not forked. OMP_WAIT_POLICY only takes effect if
+# no library loaded libgomp before rockfill.
 if not os.environ.get("NUMBA_THREADING_LAYER"):
-    numba.config.THREADING_LAYER = "workqueue"
+    os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
+    numba.config.THREADING_LAYER_PRIORITY = ["omp", "workqueue", "tbb"]
+    numba.config.THREADING_LAYER = "default"
 
 # fastmath stays off: it would let LLVM drop the NaN checks the run relies on to stop
 # an unstable simulation, and reorder sums between builds.
