@@ -13,36 +13,50 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 from numba import prange
 
 from rockfill.dem.kernels._jit import inline, pkernel
-from rockfill.dem.kernels.forces import scatter_force
+from rockfill.dem.kernels.forces import _add_flat, _flat
 from rockfill.dem.kernels.geometry import rotate_shear
 from rockfill.dem.laws.jcfpm import GONE, NO_BREAK, bond_force
 
 
-@inline
-def _zero(c, fn_a, fs, force):
-    fn_a[c] = 0.0
-    for k in range(3):
-        fs[c, k] = 0.0
-        force[c, k] = 0.0
+_U = np.uint64
+_U1 = np.uint64(1)
+_U2 = np.uint64(2)
+_U3 = np.uint64(3)
 
 
 @inline
-def _one_bond(law, c, pos, vel, angvel, radius, bi, bj, state, fresh, kn, ks, tanphi, fn_max, fs_max,
-              init_delta, normal, fs, fn_a, force, cpoint, delta_a, bstep, bmode, bpos, btime, step, time, dt):
-    """One bond for one step; returns 1 if it was erased this step, else 0."""
+def _one_bond(law, c, pos, vel, angvel, radius, bi, bj, state, fresh, stiff, tanphi, init_delta, normal, fs,
+              fn_a, force, cpoint, delta_a, bstep, bmode, bpos, btime, clock, scatter, out_f, out_t):
+    """One bond for one step (flat arrays, ``c`` unsigned); returns 1 if it was erased this step, else 0.
+
+    ``stiff = (kn, ks, fn_max, fs_max)``, ``clock = (step, time, dt)``: read-only tuples,
+    because a call with more than 30 arguments compiles to ``f(*args)``, which numba cannot
+    inline (and an array written through a tuple lost its writes inside ``prange``). With
+    ``scatter`` the force and its torques are added to ``out_f``, ``out_t`` (flat) at once,
+    from registers, in the order of :func:`~rockfill.dem.kernels.forces.gather_forces`.
+    """
+    kn, ks, fn_max, fs_max = stiff
+    step, time, dt = clock
     st = state[c]
     if st == GONE:
         return 0
-    i = bi[c]
-    j = bj[c]
-    dx = pos[j, 0] - pos[i, 0]
-    dy = pos[j, 1] - pos[i, 1]
-    dz = pos[j, 2] - pos[i, 2]
-    ri = radius[i]
-    rj = radius[j]
+    bi_ = _U(bi[c])
+    bj_ = _U(bj[c])
+    i = _U3 * bi_
+    j = _U3 * bj_
+    c3 = _U3 * c
+    pix = pos[i]
+    piy = pos[i + _U1]
+    piz = pos[i + _U2]
+    dx = pos[j] - pix
+    dy = pos[j + _U1] - piy
+    dz = pos[j + _U2] - piz
+    ri = radius[bi_]
+    rj = radius[bj_]
     rs = ri + rj
     dist = math.sqrt(dx * dx + dy * dy + dz * dz)
     delta = rs - dist
@@ -58,55 +72,64 @@ def _one_bond(law, c, pos, vel, angvel, radius, bi, bj, state, fresh, kn, ks, ta
         fy0 = 0.0
         fz0 = 0.0
     else:
-        ox = normal[c, 0]
-        oy = normal[c, 1]
-        oz = normal[c, 2]
-        spin = 0.5 * dt * (ox * (angvel[i, 0] + angvel[j, 0]) + oy * (angvel[i, 1] + angvel[j, 1])
-                           + oz * (angvel[i, 2] + angvel[j, 2]))
-        fx0, fy0, fz0 = rotate_shear(fs[c, 0], fs[c, 1], fs[c, 2], ox, oy, oz, nx, ny, nz, spin)
+        ox = normal[c3]
+        oy = normal[c3 + _U1]
+        oz = normal[c3 + _U2]
+        spin = 0.5 * dt * (ox * (angvel[i] + angvel[j]) + oy * (angvel[i + _U1] + angvel[j + _U1])
+                           + oz * (angvel[i + _U2] + angvel[j + _U2]))
+        fx0, fy0, fz0 = rotate_shear(fs[c3], fs[c3 + _U1], fs[c3 + _U2], ox, oy, oz, nx, ny, nz, spin)
     alpha = rs * inv
-    wx = rj * angvel[j, 0] + ri * angvel[i, 0]
-    wy = rj * angvel[j, 1] + ri * angvel[i, 1]
-    wz = rj * angvel[j, 2] + ri * angvel[i, 2]
-    vrx = alpha * (vel[j, 0] - vel[i, 0]) - (wy * nz - wz * ny)
-    vry = alpha * (vel[j, 1] - vel[i, 1]) - (wz * nx - wx * nz)
-    vrz = alpha * (vel[j, 2] - vel[i, 2]) - (wx * ny - wy * nx)
+    wx = rj * angvel[j] + ri * angvel[i]
+    wy = rj * angvel[j + _U1] + ri * angvel[i + _U1]
+    wz = rj * angvel[j + _U2] + ri * angvel[i + _U2]
+    vrx = alpha * (vel[j] - vel[i]) - (wy * nz - wz * ny)
+    vry = alpha * (vel[j + _U1] - vel[i + _U1]) - (wz * nx - wx * nz)
+    vrz = alpha * (vel[j + _U2] - vel[i + _U2]) - (wx * ny - wy * nx)
     vn = vrx * nx + vry * ny + vrz * nz
-    tx = fx0 - ks[c] * (vrx - vn * nx) * dt
-    ty = fy0 - ks[c] * (vry - vn * ny) * dt
-    tz = fz0 - ks[c] * (vrz - vn * nz) * dt
+    ksc = ks[c]
+    tx = fx0 - ksc * (vrx - vn * nx) * dt
+    ty = fy0 - ksc * (vry - vn * ny) * dt
+    tz = fz0 - ksc * (vrz - vn * nz) * dt
     lever = ri - 0.5 * delta
-    px = pos[i, 0] + lever * nx
-    py = pos[i, 1] + lever * ny
-    pz = pos[i, 2] + lever * nz
-    new_state, mode, fn, sx, sy, sz, tp = bond_force(law, st, kn[c], ks[c], tanphi[c], fn_max[c], fs_max[c],
+    px = pix + lever * nx
+    py = piy + lever * ny
+    pz = piz + lever * nz
+    new_state, mode, fn, sx, sy, sz, tp = bond_force(law, st, kn[c], ksc, tanphi[c], fn_max[c], fs_max[c],
                                                      delta - init_delta[c], tx, ty, tz)
     if mode != NO_BREAK:
         bmode[c] = mode
         bstep[c] = step
         btime[c] = time
-        bpos[c, 0] = px
-        bpos[c, 1] = py
-        bpos[c, 2] = pz
+        bpos[c3] = px
+        bpos[c3 + _U1] = py
+        bpos[c3 + _U2] = pz
         tanphi[c] = tp
-    state[c] = new_state
+    # a store only on a change: the state of a bond changes at most twice in a run
+    if new_state != st:
+        state[c] = new_state
     delta_a[c] = delta
-    normal[c, 0] = nx
-    normal[c, 1] = ny
-    normal[c, 2] = nz
-    cpoint[c, 0] = px
-    cpoint[c, 1] = py
-    cpoint[c, 2] = pz
-    if new_state == GONE:
-        _zero(c, fn_a, fs, force)
-        return 1
+    normal[c3] = nx
+    normal[c3 + _U1] = ny
+    normal[c3 + _U2] = nz
+    cpoint[c3] = px
+    cpoint[c3 + _U1] = py
+    cpoint[c3 + _U2] = pz
+    # an erased bond returns zero forces: the same stores as a live one, no branch
     fn_a[c] = fn
-    fs[c, 0] = sx
-    fs[c, 1] = sy
-    fs[c, 2] = sz
-    force[c, 0] = fn * nx + sx
-    force[c, 1] = fn * ny + sy
-    force[c, 2] = fn * nz + sz
+    fs[c3] = sx
+    fs[c3 + _U1] = sy
+    fs[c3 + _U2] = sz
+    gx = fn * nx + sx
+    gy = fn * ny + sy
+    gz = fn * nz + sz
+    force[c3] = gx
+    force[c3 + _U1] = gy
+    force[c3 + _U2] = gz
+    if new_state == GONE:
+        return 1
+    if scatter:
+        _add_flat(i, -1.0, gx, gy, gz, px, py, pz, pos, out_f, out_t)
+        _add_flat(j, 1.0, gx, gy, gz, px, py, pz, pos, out_f, out_t)
     return 0
 
 
@@ -117,11 +140,19 @@ def bond_forces(law, pos, vel, angvel, radius, bi, bj, state, fresh, kn, ks, tan
 
     ``force[c]`` is the force on ``bj[c]`` [N]; sum per sphere with ``gather_forces``.
     """
+    pos_ = _flat(pos)
+    vel_ = _flat(vel)
+    ang_ = _flat(angvel)
+    nor_ = _flat(normal)
+    fs_ = _flat(fs)
+    frc_ = _flat(force)
+    cpt_ = _flat(cpoint)
+    bps_ = _flat(bpos)
     gone = 0
     for c in prange(bi.shape[0]):
-        gone += _one_bond(law, c, pos, vel, angvel, radius, bi, bj, state, fresh, kn, ks, tanphi, fn_max,
-                          fs_max, init_delta, normal, fs, fn_a, force, cpoint, delta_a, bstep, bmode, bpos,
-                          btime, step, time, dt)
+        gone += _one_bond(law, _U(c), pos_, vel_, ang_, radius, bi, bj, state, fresh, (kn, ks, fn_max, fs_max),
+                          tanphi, init_delta, nor_, fs_, fn_a, frc_, cpt_, delta_a, bstep, bmode, bps_, btime,
+                          (step, time, dt), False, pos_, pos_)
     return gone
 
 
@@ -133,12 +164,19 @@ def bond_forces_scatter(law, pos, vel, angvel, radius, bi, bj, state, fresh, kn,
 
     ``prange`` for the reason given in ``pair_forces_scatter`` (cheaper argument handling).
     """
+    pos_ = _flat(pos)
+    vel_ = _flat(vel)
+    ang_ = _flat(angvel)
+    nor_ = _flat(normal)
+    fs_ = _flat(fs)
+    frc_ = _flat(force)
+    cpt_ = _flat(cpoint)
+    bps_ = _flat(bpos)
+    of_ = _flat(out_f)
+    ot_ = _flat(out_t)
     gone = 0
     for c in prange(bi.shape[0]):
-        gone += _one_bond(law, c, pos, vel, angvel, radius, bi, bj, state, fresh, kn, ks, tanphi, fn_max,
-                          fs_max, init_delta, normal, fs, fn_a, force, cpoint, delta_a, bstep, bmode, bpos,
-                          btime, step, time, dt)
-        if state[c] != GONE:
-            scatter_force(c, bi[c], -1.0, force, cpoint, pos, out_f, out_t)
-            scatter_force(c, bj[c], 1.0, force, cpoint, pos, out_f, out_t)
+        gone += _one_bond(law, _U(c), pos_, vel_, ang_, radius, bi, bj, state, fresh, (kn, ks, fn_max, fs_max),
+                          tanphi, init_delta, nor_, fs_, fn_a, frc_, cpt_, delta_a, bstep, bmode, bps_, btime,
+                          (step, time, dt), True, of_, ot_)
     return gone
