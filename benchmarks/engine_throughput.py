@@ -18,6 +18,9 @@ Two scenes (``--scenes``), each in a box of planes whose top plane moves down:
   compaction) to porosity 0.38, ≈2.9 contacts per sphere; built once per seed and cached
   in ``$TMPDIR/rockfill-bench/`` so that rockfill and YADE load the same spheres.
 
+Rows are put in Morton order (``Scene.sort_spatially``) before the run, for both codes
+(``--no-sort`` keeps the packs' order: the random pack's rows are in random order).
+
 With YADE (``yade`` on PATH) the same spheres, walls, law and time step run in
 ``yade -n -x`` and the ratios are printed (contact updates per wall-clock second and per
 CPU-second; with ``-j 1`` YADE's process CPU time is its one thread's). Contacts are
@@ -154,7 +157,12 @@ def random_pack(n_target, seed=0, r_mean=0.001, spread=0.2, porosity=0.38, frict
 SKIN_FACTOR = dict(fcc=0.3, random=0.3)
 
 
-def build_scene(law_name, n, threads, scene="fcc", skin_factor=None):
+def build_scene(law_name, n, threads, scene="fcc", skin_factor=None, sort=True):
+    """Benchmark scene; with ``sort`` the rows follow a Morton curve (``Scene.sort_spatially``).
+
+    Returns ``scene, pos, rad, lo, hi`` with ``pos``, ``rad`` in the scene's row order, so
+    that YADE gets its bodies in the same order.
+    """
     from rockfill.dem import HertzMindlinLaw, LinearLaw, Material, Scene, plane
 
     if scene == "random":
@@ -168,6 +176,9 @@ def build_scene(law_name, n, threads, scene="fcc", skin_factor=None):
     s = Scene([mat], law, damping=0.3, dt_safety=0.3, threads=threads,
               skin_factor=skin_factor or SKIN_FACTOR[scene])
     s.add_spheres(pos, rad)
+    if sort:
+        perm = s.sort_spatially()
+        pos, rad = pos[perm], rad[perm]
     for k in range(3):
         e = np.eye(3)[k]
         s.add_wall(plane(lo, e))
@@ -175,8 +186,8 @@ def build_scene(law_name, n, threads, scene="fcc", skin_factor=None):
     return s, pos, rad, lo, hi
 
 
-def time_rockfill(law_name, n, threads, steps, repeat=1, scene="fcc"):
-    s, *_ = build_scene(law_name, n, threads, scene)
+def time_rockfill(law_name, n, threads, steps, repeat=1, scene="fcc", sort=True):
+    s, *_ = build_scene(law_name, n, threads, scene, sort=sort)
     s.run(20)  # compile / warm up, first list build
     b0 = s.detector.builds
     wall = cpu = math.inf
@@ -240,11 +251,11 @@ sys.stdout.flush()
 """
 
 
-def time_yade(law_name, n, threads, steps, skin, dt, repeat=1, scene="fcc"):
+def time_yade(law_name, n, threads, steps, skin, dt, repeat=1, scene="fcc", sort=True):
     exe = shutil.which("yade")
     if exe is None:
         return None
-    _, pos, rad, lo, hi = build_scene(law_name, n, threads, scene)
+    _, pos, rad, lo, hi = build_scene(law_name, n, threads, scene, sort=sort)
     with tempfile.TemporaryDirectory() as tmp:
         npz = os.path.join(tmp, "pack.npz")
         np.savez(npz, pos=pos, rad=rad, lo=lo, hi=hi)
@@ -275,13 +286,15 @@ def main(argv=None):
     ap.add_argument("--repeat", type=int, default=1, help="best of this many timed runs")
     ap.add_argument("--scenes", default="fcc,random", help="fcc (jittered lattice), random (porosity 0.38)")
     ap.add_argument("--random-big", action="store_true", help="build the random pack for N > 50 000 too")
+    ap.add_argument("--no-sort", action="store_true",
+                    help="keep the packs' row order (default: Morton order, Scene.sort_spatially, for both codes)")
     a = ap.parse_args(argv)
     n = a.n or (100_000 if a.big else 10_000)
     steps = a.steps or (200 if n > 50_000 else 1000)
     import numba
 
     print(f"rockfill DEM throughput: N≈{n}, {steps} steps, numba {numba.__version__}, {os.cpu_count()} CPUs, "
-          f"load average {os.getloadavg()[0]:.2f}")
+          f"load average {os.getloadavg()[0]:.2f}, rows {'as built' if a.no_sort else 'in Morton order'}")
     print("contacts: sphere-sphere + sphere-wall (YADE's real interactions); M/s: million contact updates per "
           "wall-clock second; M/CPU-s: per process CPU second")
     head = (f"{'scene':6} {'engine':8} {'law':7} {'thr':>3} {'contacts':>9} {'steps/s':>9} {'Mpart-st/s':>10} "
@@ -293,13 +306,13 @@ def main(argv=None):
         print(head)
         for law in a.laws.split(","):
             for thr in (int(t) for t in a.threads.split(",")):
-                r = time_rockfill(law, n, thr, steps, a.repeat, scene)
+                r = time_rockfill(law, n, thr, steps, a.repeat, scene, not a.no_sort)
                 print(f"{scene:6} {'rockfill':8} {law:7} {thr:3d} {r['contacts']:9d} {r['steps_per_s']:9.1f} "
                       f"{r['particle_steps'] / 1e6:10.2f} {r['contact_updates'] / 1e6:7.2f} "
                       f"{r['cpu_contact_updates'] / 1e6:8.2f} {r['rebuilds']:8d}", flush=True)
                 if not a.no_yade:
-                    s, *_ = build_scene(law, n, thr, scene)
-                    y = time_yade(law, n, thr, max(50, steps // 5), s.skin, r["dt"], a.repeat, scene)
+                    s, *_ = build_scene(law, n, thr, scene, sort=not a.no_sort)
+                    y = time_yade(law, n, thr, max(50, steps // 5), s.skin, r["dt"], a.repeat, scene, not a.no_sort)
                     if y is not None:
                         cpu = y.get("cpu_contact_updates", math.nan)
                         print(f"{scene:6} {'yade':8} {law:7} {thr:3d} {y['contacts']:9d} {y['steps_per_s']:9.1f} "

@@ -174,6 +174,33 @@ class Bonds:
             return np.ones(i.shape[0], bool)
         return KD.match_keys(self._excluded, i * self._n + j) < 0
 
+    def permute(self, old_to_new: np.ndarray) -> np.ndarray:
+        """Rename the balls after the scene reordered its rows (:meth:`Scene.sort_spatially`).
+
+        ``old_to_new[r]`` is the new row of old row ``r``. Bonds whose ``i`` and ``j``
+        swap flip their vectors that point from ``i`` to ``j`` or act on ``j`` (normal,
+        shear force, force); the rows are then sorted by the new ``(i, j)``, so that the
+        bond loop walks the balls in their new order. Returns the bond order used
+        (new bond ``k`` is old bond ``order[k]``).
+        """
+        b = self.list
+        i = old_to_new[b.i]
+        j = old_to_new[b.j]
+        swapped = i > j
+        a = np.minimum(i, j)
+        c = np.maximum(i, j)
+        for name in ("normal", "fs", "force"):
+            v = getattr(b, name)
+            v[swapped] *= -1.0
+        order = np.argsort(a * self._n + c, kind="stable")
+        b.i = a
+        b.j = c
+        for f in fields(b):
+            setattr(b, f.name, np.ascontiguousarray(getattr(b, f.name)[order]))
+        self._csr = KD.build_csr(b.i, b.j, self._n, True)
+        self._update_excluded()
+        return order
+
     # -- per step
     def __call__(self, scene):
         p, b = scene.particles, self.list

@@ -22,13 +22,31 @@ from rockfill.errors import InputError, SimulationError
 from rockfill.dem.detection.grid import GridDetector, carry_history, remap_contacts
 from rockfill.dem.kernels import detect as KD
 from rockfill.dem.kernels import forces as KF
-from rockfill.dem.kernels.integrate import leapfrog, move_walls, p_wave_step
+from rockfill.dem.kernels.integrate import leapfrog, leapfrog_serial, move_walls, p_wave_step
 from rockfill.dem.laws.linear import LinearLaw
 from rockfill.dem.materials import Material, pack_materials
 from rockfill.dem.recorders import Recorder
 from rockfill.dem.state import ContactList, ContactView, Particles
 from rockfill.dem.timestep import p_wave_timestep
 from rockfill.dem.walls import Wall, WallArrays
+
+
+def _spread3(x):
+    """Bits of ``x`` (21 bits, uint64) moved to every third position."""
+    x = x & np.uint64(0x1FFFFF)
+    for shift, mask in ((32, 0x1F00000000FFFF), (16, 0x1F0000FF0000FF), (8, 0x100F00F00F00F00F),
+                        (4, 0x10C30C30C30C30C3), (2, 0x1249249249249249)):
+        x = (x | (x << np.uint64(shift))) & np.uint64(mask)
+    return x
+
+
+def morton_order(pos: np.ndarray) -> np.ndarray:
+    """Row order of points along a Morton (Z-order) curve of their bounding cube, ``(n,)`` int64."""
+    lo = pos.min(axis=0)
+    span = float((pos.max(axis=0) - lo).max())
+    q = np.floor((pos - lo) * ((2 ** 21 - 1) / span if span > 0 else 0.0)).astype(np.uint64)
+    key = _spread3(q[:, 0]) | (_spread3(q[:, 1]) << np.uint64(1)) | (_spread3(q[:, 2]) << np.uint64(2))
+    return np.argsort(key, kind="stable").astype(np.int64)
 
 
 def _num(v, src, name, *, positive=False, nonneg=False):
@@ -206,6 +224,46 @@ class Scene:
         self.wall_pairs = remap_contacts(self.wall_pairs, old_to_new, False)
         self._bodies_changed()
 
+    def sort_spatially(self) -> np.ndarray:
+        """Reorder the spheres' rows along a Morton (Z-order) curve of their positions.
+
+        Spheres close in space get close rows, so the force loops, the bond loop and the
+        integrator walk memory in order instead of jumping (LAMMPS's ``atom_modify sort``).
+        Contact histories and bonds follow their spheres (:func:`remap_contacts`,
+        :meth:`Bonds.permute`); ``particles.ids`` keep their values. Results of a run
+        differ from the unsorted scene's by round-off only (sums run in another order).
+
+        Returns
+        -------
+        ndarray (n,) int64
+            ``perm``: new row ``k`` is old row ``perm[k]``. Anything outside the scene
+            that holds sphere rows (a breakage processor, recorders, agglomerate
+            membership) must be remapped by the caller, so call this while building a
+            scene, before such objects are made.
+
+        Notes
+        -----
+        Explicit, not done by the engine at its rebuilds: the breakage processor, the
+        agglomerate builders, the recorders and the measurements address spheres by row.
+        Measured on the 10k random pack (1 thread): see ``benchmarks/engine_throughput.py``.
+        """
+        p = self.particles
+        n = p.n
+        if n == 0:
+            return np.zeros(0, np.int64)
+        perm = morton_order(p.pos)
+        old_to_new = np.empty(n, np.int64)
+        old_to_new[perm] = np.arange(n)
+        p.take(perm)
+        self._ref_pos = np.ascontiguousarray(self._ref_pos[perm])
+        self.pairs = remap_contacts(self.pairs, old_to_new, True)
+        self.wall_pairs = remap_contacts(self.wall_pairs, old_to_new, False)
+        if self.bonds is not None:
+            self.bonds.permute(old_to_new)
+        self._need_rebuild = True
+        self._csr = None
+        return perm
+
     def _bodies_changed(self):
         self._need_rebuild = True
         if self._dt_fixed is None:
@@ -381,8 +439,10 @@ class Scene:
         self._servo(dt)
         p, w = self.particles, self.wall_arrays
         integ = self._integ
-        leapfrog(p.pos, p.vel, p.angvel, p.orient, p.force, p.torque, p.ext_force, p.mass, p.inertia, p.fixed,
-                 self.gravity, self.damping, dt, self._ref_pos, self.track_orientation, integ)
+        # one thread: a serial kernel (a parallel launch costs ~20 µs even on one thread)
+        step = leapfrog_serial if self._serial else leapfrog
+        step(p.pos, p.vel, p.angvel, p.orient, p.force, p.torque, p.ext_force, p.mass, p.inertia, p.fixed,
+             self.gravity, self.damping, dt, self._ref_pos, self.track_orientation, integ)
         # one kernel instead of five small NumPy temporaries (a few µs a step on small scenes)
         dw = move_walls(w.point, w.velocity, w.ref_point, dt) if w.kind.shape[0] else 0.0
         self.step_count += 1

@@ -50,6 +50,87 @@ def _rot(w0, t, inr, lam, dt, free):
     return w1 if free else w0
 
 
+@inline
+def _leap_range(pos_, vel_, ang_, ori_, frc_, trq_, ext_, ref_, mass, inertia, fixed, g0, g1, g2, damping, dt,
+                track_orientation, lo, hi):
+    """Spheres ``lo .. hi-1`` (flat arrays); returns ``(kinetic energy, max |x - ref|², n_bad)`` of the range."""
+    e = 0.0
+    dm = 0.0
+    nb = 0.0
+    for p in range(lo, hi):
+        u = _U(p)
+        q = _U3 * u
+        m = mass[u]
+        inr = inertia[u]
+        fx = fixed[u]
+        v0x = vel_[q]
+        v0y = vel_[q + _U1]
+        v0z = vel_[q + _U2]
+        w0x = ang_[q]
+        w0y = ang_[q + _U1]
+        w0z = ang_[q + _U2]
+        v1x, xx = _dof(pos_[q], v0x, frc_[q] + ext_[q], m, g0, damping, dt, (fx & 1) == 0)
+        v1y, xy = _dof(pos_[q + _U1], v0y, frc_[q + _U1] + ext_[q + _U1], m, g1, damping, dt, (fx & 2) == 0)
+        v1z, xz = _dof(pos_[q + _U2], v0z, frc_[q + _U2] + ext_[q + _U2], m, g2, damping, dt, (fx & 4) == 0)
+        w1x = _rot(w0x, trq_[q], inr, damping, dt, (fx & 8) == 0)
+        w1y = _rot(w0y, trq_[q + _U1], inr, damping, dt, (fx & 16) == 0)
+        w1z = _rot(w0z, trq_[q + _U2], inr, damping, dt, (fx & 32) == 0)
+        vel_[q] = v1x
+        vel_[q + _U1] = v1y
+        vel_[q + _U2] = v1z
+        ang_[q] = w1x
+        ang_[q + _U1] = w1y
+        ang_[q + _U2] = w1z
+        pos_[q] = xx
+        pos_[q + _U1] = xy
+        pos_[q + _U2] = xz
+        # the order of the plain loop (x: translation, rotation; then y; then z)
+        vm = 0.5 * (v0x + v1x)
+        e += 0.5 * m * vm * vm
+        wm = 0.5 * (w0x + w1x)
+        e += 0.5 * inr * wm * wm
+        vm = 0.5 * (v0y + v1y)
+        e += 0.5 * m * vm * vm
+        wm = 0.5 * (w0y + w1y)
+        e += 0.5 * inr * wm * wm
+        vm = 0.5 * (v0z + v1z)
+        e += 0.5 * m * vm * vm
+        wm = 0.5 * (w0z + w1z)
+        e += 0.5 * inr * wm * wm
+        if track_orientation:
+            wn = math.sqrt(w1x * w1x + w1y * w1y + w1z * w1z)
+            if wn > 0.0:
+                o = _U(4) * u
+                h = 0.5 * wn * dt
+                s = math.sin(h) / wn
+                qw = math.cos(h)
+                qx = s * w1x
+                qy = s * w1y
+                qz = s * w1z
+                ow = ori_[o]
+                ox = ori_[o + _U1]
+                oy = ori_[o + _U2]
+                oz = ori_[o + _U3]
+                rw = qw * ow - qx * ox - qy * oy - qz * oz
+                rx = qw * ox + qx * ow + qy * oz - qz * oy
+                ry = qw * oy - qx * oz + qy * ow + qz * ox
+                rz = qw * oz + qx * oy - qy * ox + qz * ow
+                nq = math.sqrt(rw * rw + rx * rx + ry * ry + rz * rz)
+                ori_[o] = rw / nq
+                ori_[o + _U1] = rx / nq
+                ori_[o + _U2] = ry / nq
+                ori_[o + _U3] = rz / nq
+        d0 = xx - ref_[q]
+        d1 = xy - ref_[q + _U1]
+        d2 = xz - ref_[q + _U2]
+        dd = d0 * d0 + d1 * d1 + d2 * d2
+        if not (dd <= 1e300):  # also catches NaN
+            nb += 1.0
+        elif dd > dm:
+            dm = dd
+    return e, dm, nb
+
+
 @pkernel
 def leapfrog(pos, vel, angvel, orient, force, torque, ext_force, mass, inertia, fixed, gravity,
              damping, dt, ref_pos, track_orientation, out):
@@ -90,80 +171,55 @@ def leapfrog(pos, vel, angvel, orient, force, torque, ext_force, mass, inertia, 
     for t in prange(_NCHUNK):
         lo = t * chunk
         hi = min(n, lo + chunk)
-        e = 0.0
-        dm = 0.0
-        nb = 0.0
-        for p in range(lo, hi):
-            u = _U(p)
-            q = _U3 * u
-            m = mass[u]
-            inr = inertia[u]
-            fx = fixed[u]
-            v0x = vel_[q]
-            v0y = vel_[q + _U1]
-            v0z = vel_[q + _U2]
-            w0x = ang_[q]
-            w0y = ang_[q + _U1]
-            w0z = ang_[q + _U2]
-            v1x, xx = _dof(pos_[q], v0x, frc_[q] + ext_[q], m, g0, damping, dt, (fx & 1) == 0)
-            v1y, xy = _dof(pos_[q + _U1], v0y, frc_[q + _U1] + ext_[q + _U1], m, g1, damping, dt, (fx & 2) == 0)
-            v1z, xz = _dof(pos_[q + _U2], v0z, frc_[q + _U2] + ext_[q + _U2], m, g2, damping, dt, (fx & 4) == 0)
-            w1x = _rot(w0x, trq_[q], inr, damping, dt, (fx & 8) == 0)
-            w1y = _rot(w0y, trq_[q + _U1], inr, damping, dt, (fx & 16) == 0)
-            w1z = _rot(w0z, trq_[q + _U2], inr, damping, dt, (fx & 32) == 0)
-            vel_[q] = v1x
-            vel_[q + _U1] = v1y
-            vel_[q + _U2] = v1z
-            ang_[q] = w1x
-            ang_[q + _U1] = w1y
-            ang_[q + _U2] = w1z
-            pos_[q] = xx
-            pos_[q + _U1] = xy
-            pos_[q + _U2] = xz
-            # the order of the plain loop (x: translation, rotation; then y; then z)
-            vm = 0.5 * (v0x + v1x)
-            e += 0.5 * m * vm * vm
-            wm = 0.5 * (w0x + w1x)
-            e += 0.5 * inr * wm * wm
-            vm = 0.5 * (v0y + v1y)
-            e += 0.5 * m * vm * vm
-            wm = 0.5 * (w0y + w1y)
-            e += 0.5 * inr * wm * wm
-            vm = 0.5 * (v0z + v1z)
-            e += 0.5 * m * vm * vm
-            wm = 0.5 * (w0z + w1z)
-            e += 0.5 * inr * wm * wm
-            if track_orientation:
-                wn = math.sqrt(w1x * w1x + w1y * w1y + w1z * w1z)
-                if wn > 0.0:
-                    o = _U(4) * u
-                    h = 0.5 * wn * dt
-                    s = math.sin(h) / wn
-                    qw = math.cos(h)
-                    qx = s * w1x
-                    qy = s * w1y
-                    qz = s * w1z
-                    ow = ori_[o]
-                    ox = ori_[o + _U1]
-                    oy = ori_[o + _U2]
-                    oz = ori_[o + _U3]
-                    rw = qw * ow - qx * ox - qy * oy - qz * oz
-                    rx = qw * ox + qx * ow + qy * oz - qz * oy
-                    ry = qw * oy - qx * oz + qy * ow + qz * ox
-                    rz = qw * oz + qx * oy - qy * ox + qz * ow
-                    nq = math.sqrt(rw * rw + rx * rx + ry * ry + rz * rz)
-                    ori_[o] = rw / nq
-                    ori_[o + _U1] = rx / nq
-                    ori_[o + _U2] = ry / nq
-                    ori_[o + _U3] = rz / nq
-            d0 = xx - ref_[q]
-            d1 = xy - ref_[q + _U1]
-            d2 = xz - ref_[q + _U2]
-            dd = d0 * d0 + d1 * d1 + d2 * d2
-            if not (dd <= 1e300):  # also catches NaN
-                nb += 1.0
-            elif dd > dm:
-                dm = dd
+        e, dm, nb = _leap_range(pos_, vel_, ang_, ori_, frc_, trq_, ext_, ref_, mass, inertia, fixed, g0, g1, g2,
+                                damping, dt, track_orientation, lo, hi)
+        acc[t, 0] = e
+        acc[t, 1] = dm
+        acc[t, 2] = nb
+    # the same left-to-right order as ndarray.sum / max over the chunks
+    e = 0.0
+    dm = 0.0
+    nb = 0.0
+    for t in range(_NCHUNK):
+        e += acc[t, 0]
+        dm = max(dm, acc[t, 1])
+        nb += acc[t, 2]
+    out[0] = e
+    out[1] = dm
+    out[2] = nb
+
+
+@kernel
+def leapfrog_serial(pos, vel, angvel, orient, force, torque, ext_force, mass, inertia, fixed, gravity,
+                    damping, dt, ref_pos, track_orientation, out):
+    """One-thread :func:`leapfrog`: the same chunks in the same order, bit-identical.
+
+    A parallel kernel launch costs ~20 µs of CPU with the workqueue layer even on one
+    thread (the work is handed to a pool thread); a serial kernel costs ~0.3 µs. The
+    helper takes the arrays once per chunk, so the per-sphere loop has no reference
+    counting (which makes a plain loop over an inlined helper with array arguments
+    several times slower than ``prange``).
+    """
+    n = pos.shape[0]
+    # one scratch row per chunk: [kinetic energy, max |x - ref|², n_bad]
+    acc = np.empty((_NCHUNK, 3))
+    chunk = (n + _NCHUNK - 1) // _NCHUNK
+    pos_ = _flat(pos)
+    vel_ = _flat(vel)
+    ang_ = _flat(angvel)
+    ori_ = _flat(orient)
+    frc_ = _flat(force)
+    trq_ = _flat(torque)
+    ext_ = _flat(ext_force)
+    ref_ = _flat(ref_pos)
+    g0 = gravity[0]
+    g1 = gravity[1]
+    g2 = gravity[2]
+    for t in range(_NCHUNK):
+        lo = t * chunk
+        hi = min(n, lo + chunk)
+        e, dm, nb = _leap_range(pos_, vel_, ang_, ori_, frc_, trq_, ext_, ref_, mass, inertia, fixed, g0, g1, g2,
+                                damping, dt, track_orientation, lo, hi)
         acc[t, 0] = e
         acc[t, 1] = dm
         acc[t, 2] = nb
