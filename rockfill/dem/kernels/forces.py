@@ -26,39 +26,6 @@ from rockfill.dem.kernels.geometry import rotate_shear, sphere_wall
 from rockfill.dem.laws.base import law_energy, law_force, law_mix
 
 
-@inline
-def _clear(c, real, delta, fn, fs_el, force):
-    real[c] = 0
-    delta[c] = 0.0
-    fn[c] = 0.0
-    for k in range(3):
-        fs_el[c, k] = 0.0
-        force[c, k] = 0.0
-
-
-@inline
-def _apply_law(law, c, params, delta, nx, ny, nz, vrx, vry, vrz, dt, fx0, fy0, fz0,
-               deltas, normal, fn_a, fs_el, force):
-    vn = vrx * nx + vry * ny + vrz * nz
-    vtx = vrx - vn * nx
-    vty = vry - vn * ny
-    vtz = vrz - vn * nz
-    fn, fex, fey, fez, ftx, fty, ftz = law_force(
-        law, params[c, 0], params[c, 1], params[c, 2], params[c, 3], delta, vn,
-        vtx, vty, vtz, vtx * dt, vty * dt, vtz * dt, fx0, fy0, fz0)
-    deltas[c] = delta
-    normal[c, 0] = nx
-    normal[c, 1] = ny
-    normal[c, 2] = nz
-    fn_a[c] = fn
-    fs_el[c, 0] = fex
-    fs_el[c, 1] = fey
-    fs_el[c, 2] = fez
-    force[c, 0] = fn * nx + ftx
-    force[c, 1] = fn * ny + fty
-    force[c, 2] = fn * nz + ftz
-
-
 # Unsigned flat indices: numba wraps negative signed indices (two extra integer ops per
 # access) and multiplies by a runtime row stride for 2-D arrays; with ~30 accesses per
 # contact that was a third of the instructions of the pair loop (measured).
@@ -100,101 +67,109 @@ def _select_pairs(pos, radius, ci, cj, real, lo, hi, idx):
 
 
 @inline
-def _pair_contact(law, c, pos, vel, angvel, radius, mass, material, mats, ci, cj, real, params,
-                  deltas, normal, cpoint, fn_a, fs_el, force, dt, scatter, out_f, out_t):
-    """One sphere–sphere candidate (flat arrays, ``c`` unsigned); True if it carries a force."""
-    bi = _U(ci[c])  # sphere rows
-    bj = _U(cj[c])
-    i = _U3 * bi  # their offsets in the flat (n, 3) arrays
-    j = _U3 * bj
-    c3 = _U3 * c
-    c4 = _U4 * c
-    pix = pos[i]
-    piy = pos[i + _U1]
-    piz = pos[i + _U2]
-    dx = pos[j] - pix
-    dy = pos[j + _U1] - piy
-    dz = pos[j + _U2] - piz
-    ri = radius[bi]
-    rj = radius[bj]
-    rs = ri + rj
-    d2 = dx * dx + dy * dy + dz * dz
-    if d2 >= rs * rs:
-        real[c] = 0
-        deltas[c] = 0.0
-        fn_a[c] = 0.0
-        for k in range(3):
-            fs_el[c3 + _U(k)] = 0.0
-            force[c3 + _U(k)] = 0.0
-        return False
-    dist = math.sqrt(d2)
-    delta = rs - dist
-    inv = 1.0 / dist
-    nx = dx * inv
-    ny = dy * inv
-    nz = dz * inv
-    if real[c] == 0:
-        mi = mass[bi]
-        mj = mass[bj]
-        a = material[bi]
-        b = material[bj]
-        p = law_mix(law, mats[a, 0], mats[a, 1], mats[a, 3], ri, mats[b, 0], mats[b, 1], mats[b, 3], rj,
-                    mi * mj / (mi + mj))
-        params[c4] = p[0]
-        params[c4 + _U1] = p[1]
-        params[c4 + _U2] = p[2]
-        params[c4 + _U3] = p[3]
-        real[c] = 1
-        fx0 = 0.0
-        fy0 = 0.0
-        fz0 = 0.0
-    else:
-        ox = normal[c3]
-        oy = normal[c3 + _U1]
-        oz = normal[c3 + _U2]
-        spin = 0.5 * dt * (ox * (angvel[i] + angvel[j]) + oy * (angvel[i + _U1] + angvel[j + _U1])
-                           + oz * (angvel[i + _U2] + angvel[j + _U2]))
-        fx0, fy0, fz0 = rotate_shear(fs_el[c3], fs_el[c3 + _U1], fs_el[c3 + _U2], ox, oy, oz, nx, ny, nz, spin)
-    alpha = rs * inv
-    # ω_j × (-R_j n) - ω_i × (R_i n) = -(R_j ω_j + R_i ω_i) × n
-    wx = rj * angvel[j] + ri * angvel[i]
-    wy = rj * angvel[j + _U1] + ri * angvel[i + _U1]
-    wz = rj * angvel[j + _U2] + ri * angvel[i + _U2]
-    vrx = alpha * (vel[j] - vel[i]) - (wy * nz - wz * ny)
-    vry = alpha * (vel[j + _U1] - vel[i + _U1]) - (wz * nx - wx * nz)
-    vrz = alpha * (vel[j + _U2] - vel[i + _U2]) - (wx * ny - wy * nx)
-    lever = ri - 0.5 * delta
-    cx = pix + lever * nx
-    cy = piy + lever * ny
-    cz = piz + lever * nz
-    cpoint[c3] = cx
-    cpoint[c3 + _U1] = cy
-    cpoint[c3 + _U2] = cz
-    vn = vrx * nx + vry * ny + vrz * nz
-    vtx = vrx - vn * nx
-    vty = vry - vn * ny
-    vtz = vrz - vn * nz
-    fn, fex, fey, fez, ftx, fty, ftz = law_force(
-        law, params[c4], params[c4 + _U1], params[c4 + _U2], params[c4 + _U3], delta, vn,
-        vtx, vty, vtz, vtx * dt, vty * dt, vtz * dt, fx0, fy0, fz0)
-    deltas[c] = delta
-    normal[c3] = nx
-    normal[c3 + _U1] = ny
-    normal[c3 + _U2] = nz
-    fn_a[c] = fn
-    fs_el[c3] = fex
-    fs_el[c3 + _U1] = fey
-    fs_el[c3 + _U2] = fez
-    gx = fn * nx + ftx
-    gy = fn * ny + fty
-    gz = fn * nz + ftz
-    force[c3] = gx
-    force[c3 + _U1] = gy
-    force[c3 + _U2] = gz
-    if scatter:
-        _add_flat(i, -1.0, gx, gy, gz, cx, cy, cz, pos, out_f, out_t)
-        _add_flat(j, 1.0, gx, gy, gz, cx, cy, cz, pos, out_f, out_t)
-    return True
+def _pair_range(law, lo, hi, idx, pos, vel, angvel, radius, mass, material, mats, ci, cj, real, params,
+                deltas, normal, cpoint, fn_a, fs_el, force, dt, scatter, out_f, out_t):
+    """Sphere–sphere candidates ``lo .. hi-1`` (flat arrays): select the touching ones, then their forces.
+
+    The loops are inside the helper, so the ~20 arrays are handed over once per block: a
+    per-contact call of an inlined helper with array arguments pays reference counting at
+    every contact in a serial kernel (5x slower, measured), which is why the serial path
+    used to be a ``prange(1)`` (and paid a ~20 µs launch per step).
+    """
+    n = _select_pairs(pos, radius, ci, cj, real, lo, hi, idx)
+    for k in range(n):
+        c = _U(idx[k])
+        bi = _U(ci[c])  # sphere rows
+        bj = _U(cj[c])
+        i = _U3 * bi  # their offsets in the flat (n, 3) arrays
+        j = _U3 * bj
+        c3 = _U3 * c
+        c4 = _U4 * c
+        pix = pos[i]
+        piy = pos[i + _U1]
+        piz = pos[i + _U2]
+        dx = pos[j] - pix
+        dy = pos[j + _U1] - piy
+        dz = pos[j + _U2] - piz
+        ri = radius[bi]
+        rj = radius[bj]
+        rs = ri + rj
+        d2 = dx * dx + dy * dy + dz * dz
+        if d2 >= rs * rs:
+            real[c] = 0
+            deltas[c] = 0.0
+            fn_a[c] = 0.0
+            for k in range(3):
+                fs_el[c3 + _U(k)] = 0.0
+                force[c3 + _U(k)] = 0.0
+            continue
+        dist = math.sqrt(d2)
+        delta = rs - dist
+        inv = 1.0 / dist
+        nx = dx * inv
+        ny = dy * inv
+        nz = dz * inv
+        if real[c] == 0:
+            mi = mass[bi]
+            mj = mass[bj]
+            a = material[bi]
+            b = material[bj]
+            p = law_mix(law, mats[a, 0], mats[a, 1], mats[a, 3], ri, mats[b, 0], mats[b, 1], mats[b, 3], rj,
+                        mi * mj / (mi + mj))
+            params[c4] = p[0]
+            params[c4 + _U1] = p[1]
+            params[c4 + _U2] = p[2]
+            params[c4 + _U3] = p[3]
+            real[c] = 1
+            fx0 = 0.0
+            fy0 = 0.0
+            fz0 = 0.0
+        else:
+            ox = normal[c3]
+            oy = normal[c3 + _U1]
+            oz = normal[c3 + _U2]
+            spin = 0.5 * dt * (ox * (angvel[i] + angvel[j]) + oy * (angvel[i + _U1] + angvel[j + _U1])
+                               + oz * (angvel[i + _U2] + angvel[j + _U2]))
+            fx0, fy0, fz0 = rotate_shear(fs_el[c3], fs_el[c3 + _U1], fs_el[c3 + _U2], ox, oy, oz, nx, ny, nz, spin)
+        alpha = rs * inv
+        # ω_j × (-R_j n) - ω_i × (R_i n) = -(R_j ω_j + R_i ω_i) × n
+        wx = rj * angvel[j] + ri * angvel[i]
+        wy = rj * angvel[j + _U1] + ri * angvel[i + _U1]
+        wz = rj * angvel[j + _U2] + ri * angvel[i + _U2]
+        vrx = alpha * (vel[j] - vel[i]) - (wy * nz - wz * ny)
+        vry = alpha * (vel[j + _U1] - vel[i + _U1]) - (wz * nx - wx * nz)
+        vrz = alpha * (vel[j + _U2] - vel[i + _U2]) - (wx * ny - wy * nx)
+        lever = ri - 0.5 * delta
+        cx = pix + lever * nx
+        cy = piy + lever * ny
+        cz = piz + lever * nz
+        cpoint[c3] = cx
+        cpoint[c3 + _U1] = cy
+        cpoint[c3 + _U2] = cz
+        vn = vrx * nx + vry * ny + vrz * nz
+        vtx = vrx - vn * nx
+        vty = vry - vn * ny
+        vtz = vrz - vn * nz
+        fn, fex, fey, fez, ftx, fty, ftz = law_force(
+            law, params[c4], params[c4 + _U1], params[c4 + _U2], params[c4 + _U3], delta, vn,
+            vtx, vty, vtz, vtx * dt, vty * dt, vtz * dt, fx0, fy0, fz0)
+        deltas[c] = delta
+        normal[c3] = nx
+        normal[c3 + _U1] = ny
+        normal[c3 + _U2] = nz
+        fn_a[c] = fn
+        fs_el[c3] = fex
+        fs_el[c3 + _U1] = fey
+        fs_el[c3 + _U2] = fez
+        gx = fn * nx + ftx
+        gy = fn * ny + fty
+        gz = fn * nz + ftz
+        force[c3] = gx
+        force[c3 + _U1] = gy
+        force[c3 + _U2] = gz
+        if scatter:
+            _add_flat(i, -1.0, gx, gy, gz, cx, cy, cz, pos, out_f, out_t)
+            _add_flat(j, 1.0, gx, gy, gz, cx, cy, cz, pos, out_f, out_t)
 
 
 @inline
@@ -239,21 +214,19 @@ def pair_forces(law, pos, vel, angvel, radius, mass, material, mats, ci, cj, rea
         lo = b * PAIR_BLOCK
         hi = min(m, lo + PAIR_BLOCK)
         idx = np.empty(hi - lo, np.int64)
-        n = _select_pairs(pos_, radius, ci, cj, real, lo, hi, idx)
-        for k in range(n):
-            _pair_contact(law, _U(idx[k]), pos_, vel_, ang_, radius, mass, material, mats, ci, cj, real, par_,
-                          deltas, nor_, cpt_, fn_a, fs_, frc_, dt, False, pos_, pos_)
+        _pair_range(law, lo, hi, idx, pos_, vel_, ang_, radius, mass, material, mats, ci, cj, real, par_,
+                    deltas, nor_, cpt_, fn_a, fs_, frc_, dt, False, pos_, pos_)
 
 
-@pkernel
+@kernel
 def pair_forces_scatter(law, pos, vel, angvel, radius, mass, material, mats, ci, cj, real, params,
                         deltas, normal, cpoint, fn_a, fs_el, force, dt, out_f, out_t):
     """Serial :func:`pair_forces` fused with the per-sphere sums (overwrites ``out_f``, ``out_t``).
 
     Only for one thread (it scatters, so it races with several): it skips the gather pass
-    and gives bit-identical sums. The loop is a ``prange`` on purpose: numba's parfor
-    lowering drops the per-iteration reference counting of the ~20 array arguments that
-    makes the same plain ``range`` loop ten times slower (measured).
+    and gives bit-identical sums. A serial kernel: a ``prange`` launch costs ~20 µs of CPU
+    with the workqueue layer even on one thread; the per-contact loop sits inside
+    :func:`_pair_range`, so it pays no reference counting.
     """
     out_f[:] = 0.0
     out_t[:] = 0.0
@@ -270,82 +243,111 @@ def pair_forces_scatter(law, pos, vel, angvel, radius, mass, material, mats, ci,
     ot_ = _flat(out_t)
     nblk = (m + PAIR_BLOCK - 1) // PAIR_BLOCK
     # one block at a time, in order: the sums must run in contact order
-    for t in prange(1):
-        idx = np.empty(PAIR_BLOCK, np.int64)
-        for b in range(nblk):
-            lo = b * PAIR_BLOCK
-            n = _select_pairs(pos_, radius, ci, cj, real, lo, min(m, lo + PAIR_BLOCK), idx)
-            for k in range(n):
-                _pair_contact(law, _U(idx[k]), pos_, vel_, ang_, radius, mass, material, mats, ci, cj, real,
-                              par_, deltas, nor_, cpt_, fn_a, fs_, frc_, dt, True, of_, ot_)
+    idx = np.empty(PAIR_BLOCK, np.int64)
+    for b in range(nblk):
+        lo = b * PAIR_BLOCK
+        _pair_range(law, lo, min(m, lo + PAIR_BLOCK), idx, pos_, vel_, ang_, radius, mass, material, mats, ci, cj,
+                    real, par_, deltas, nor_, cpt_, fn_a, fs_, frc_, dt, True, of_, ot_)
 
 
 @inline
-def scatter_force(c, p, sign, force, cpoint, pos, out_f, out_t):
-    # the same operations, in the same order, as gather_forces: results are bit-identical
-    gx = sign * force[c, 0]
-    gy = sign * force[c, 1]
-    gz = sign * force[c, 2]
-    if gx == 0.0 and gy == 0.0 and gz == 0.0:
-        return
-    lx = cpoint[c, 0] - pos[p, 0]
-    ly = cpoint[c, 1] - pos[p, 1]
-    lz = cpoint[c, 2] - pos[p, 2]
-    out_f[p, 0] += gx
-    out_f[p, 1] += gy
-    out_f[p, 2] += gz
-    out_t[p, 0] += ly * gz - lz * gy
-    out_t[p, 1] += lz * gx - lx * gz
-    out_t[p, 2] += lx * gy - ly * gx
+def _wall_range(law, lo, hi, pos, vel, angvel, radius, mass, material, mats, walls, ci, cj, real, params, deltas,
+                normal, cpoint, fn_a, fs_el, force, dt, scatter, out_f, out_t):
+    """Sphere–wall candidates ``lo .. hi-1``; with ``scatter`` their forces are added to ``out_f``, ``out_t``.
+
+    ``walls = (kind, point, axis, radius, length, velocity, material)`` (read-only). The
+    loop is inside the helper, as in :func:`_pair_range`, so a serial kernel pays no
+    reference counting per contact.
+    """
+    wkind, wpoint, waxis, wradius, wlength, wvel, wmat = walls
+    for c in range(lo, hi):
+        i = ci[c]
+        w = cj[c]
+        ri = radius[i]
+        delta, nx, ny, nz = sphere_wall(wkind[w], wpoint[w, 0], wpoint[w, 1], wpoint[w, 2], waxis[w, 0],
+                                        waxis[w, 1], waxis[w, 2], wradius[w], wlength[w], pos[i, 0],
+                                        pos[i, 1], pos[i, 2], ri)
+        if not delta > 0.0:
+            if real[c]:
+                real[c] = 0
+                deltas[c] = 0.0
+                fn_a[c] = 0.0
+                for k in range(3):
+                    fs_el[c, k] = 0.0
+                    force[c, k] = 0.0
+            continue
+        if real[c] == 0:
+            a = material[i]
+            b = wmat[w]
+            p = law_mix(law, mats[a, 0], mats[a, 1], mats[a, 3], ri, mats[b, 0], mats[b, 1], mats[b, 3],
+                        math.inf, mass[i])
+            params[c, 0] = p[0]
+            params[c, 1] = p[1]
+            params[c, 2] = p[2]
+            params[c, 3] = p[3]
+            real[c] = 1
+            fx0 = 0.0
+            fy0 = 0.0
+            fz0 = 0.0
+        else:
+            ox = normal[c, 0]
+            oy = normal[c, 1]
+            oz = normal[c, 2]
+            spin = 0.5 * dt * (ox * angvel[i, 0] + oy * angvel[i, 1] + oz * angvel[i, 2])
+            fx0, fy0, fz0 = rotate_shear(fs_el[c, 0], fs_el[c, 1], fs_el[c, 2], ox, oy, oz, nx, ny, nz, spin)
+        wx = ri * angvel[i, 0]
+        wy = ri * angvel[i, 1]
+        wz = ri * angvel[i, 2]
+        vrx = wvel[w, 0] - vel[i, 0] - (wy * nz - wz * ny)
+        vry = wvel[w, 1] - vel[i, 1] - (wz * nx - wx * nz)
+        vrz = wvel[w, 2] - vel[i, 2] - (wx * ny - wy * nx)
+        lever = ri - 0.5 * delta
+        cx = pos[i, 0] + lever * nx
+        cy = pos[i, 1] + lever * ny
+        cz = pos[i, 2] + lever * nz
+        cpoint[c, 0] = cx
+        cpoint[c, 1] = cy
+        cpoint[c, 2] = cz
+        vn = vrx * nx + vry * ny + vrz * nz
+        vtx = vrx - vn * nx
+        vty = vry - vn * ny
+        vtz = vrz - vn * nz
+        fn, fex, fey, fez, ftx, fty, ftz = law_force(
+            law, params[c, 0], params[c, 1], params[c, 2], params[c, 3], delta, vn,
+            vtx, vty, vtz, vtx * dt, vty * dt, vtz * dt, fx0, fy0, fz0)
+        deltas[c] = delta
+        normal[c, 0] = nx
+        normal[c, 1] = ny
+        normal[c, 2] = nz
+        fn_a[c] = fn
+        fs_el[c, 0] = fex
+        fs_el[c, 1] = fey
+        fs_el[c, 2] = fez
+        gx = fn * nx + ftx
+        gy = fn * ny + fty
+        gz = fn * nz + ftz
+        force[c, 0] = gx
+        force[c, 1] = gy
+        force[c, 2] = gz
+        if scatter:
+            # the operations of gather_forces for the sphere (body i: -force); a zero
+            # force adds nothing (the sums are never -0.0)
+            lx = cx - pos[i, 0]
+            ly = cy - pos[i, 1]
+            lz = cz - pos[i, 2]
+            hx = -1.0 * gx
+            hy = -1.0 * gy
+            hz = -1.0 * gz
+            out_f[i, 0] += hx
+            out_f[i, 1] += hy
+            out_f[i, 2] += hz
+            out_t[i, 0] += ly * hz - lz * hy
+            out_t[i, 1] += lz * hx - lx * hz
+            out_t[i, 2] += lx * hy - ly * hx
 
 
-@inline
-def _wall_contact(law, c, pos, vel, angvel, radius, mass, material, mats, wkind, wpoint, waxis, wradius,
-                  wlength, wvel, wmat, ci, cj, real, params, deltas, normal, cpoint, fn_a, fs_el,
-                  force, dt):
-    """One sphere–wall candidate; returns True if it carries a force this step."""
-    i = ci[c]
-    w = cj[c]
-    ri = radius[i]
-    delta, nx, ny, nz = sphere_wall(wkind[w], wpoint[w, 0], wpoint[w, 1], wpoint[w, 2], waxis[w, 0],
-                                    waxis[w, 1], waxis[w, 2], wradius[w], wlength[w], pos[i, 0],
-                                    pos[i, 1], pos[i, 2], ri)
-    if not delta > 0.0:
-        if real[c]:
-            _clear(c, real, deltas, fn_a, fs_el, force)
-        return False
-    if real[c] == 0:
-        a = material[i]
-        b = wmat[w]
-        p = law_mix(law, mats[a, 0], mats[a, 1], mats[a, 3], ri, mats[b, 0], mats[b, 1], mats[b, 3],
-                    math.inf, mass[i])
-        params[c, 0] = p[0]
-        params[c, 1] = p[1]
-        params[c, 2] = p[2]
-        params[c, 3] = p[3]
-        real[c] = 1
-        fx0 = 0.0
-        fy0 = 0.0
-        fz0 = 0.0
-    else:
-        ox = normal[c, 0]
-        oy = normal[c, 1]
-        oz = normal[c, 2]
-        spin = 0.5 * dt * (ox * angvel[i, 0] + oy * angvel[i, 1] + oz * angvel[i, 2])
-        fx0, fy0, fz0 = rotate_shear(fs_el[c, 0], fs_el[c, 1], fs_el[c, 2], ox, oy, oz, nx, ny, nz, spin)
-    wx = ri * angvel[i, 0]
-    wy = ri * angvel[i, 1]
-    wz = ri * angvel[i, 2]
-    vrx = wvel[w, 0] - vel[i, 0] - (wy * nz - wz * ny)
-    vry = wvel[w, 1] - vel[i, 1] - (wz * nx - wx * nz)
-    vrz = wvel[w, 2] - vel[i, 2] - (wx * ny - wy * nx)
-    lever = ri - 0.5 * delta
-    cpoint[c, 0] = pos[i, 0] + lever * nx
-    cpoint[c, 1] = pos[i, 1] + lever * ny
-    cpoint[c, 2] = pos[i, 2] + lever * nz
-    _apply_law(law, c, params, delta, nx, ny, nz, vrx, vry, vrz, dt, fx0, fy0, fz0,
-               deltas, normal, fn_a, fs_el, force)
-    return True
+#: wall candidates per block of the parallel loop
+WALL_BLOCK = 256
 
 
 @pkernel
@@ -353,22 +355,22 @@ def wall_forces(law, pos, vel, angvel, radius, mass, material, mats, wkind, wpoi
                 wlength, wvel, wmat, ci, cj, real, params, deltas, normal, cpoint, fn_a, fs_el,
                 force, dt):
     """Sphere–wall contact forces; the wall is body ``j``, of infinite radius, not rotating."""
-    for c in prange(ci.shape[0]):
-        _wall_contact(law, c, pos, vel, angvel, radius, mass, material, mats, wkind, wpoint, waxis, wradius,
-                      wlength, wvel, wmat, ci, cj, real, params, deltas, normal, cpoint, fn_a, fs_el,
-                      force, dt)
+    m = ci.shape[0]
+    for b in prange((m + WALL_BLOCK - 1) // WALL_BLOCK):
+        lo = b * WALL_BLOCK
+        _wall_range(law, lo, min(m, lo + WALL_BLOCK), pos, vel, angvel, radius, mass, material, mats,
+                    (wkind, wpoint, waxis, wradius, wlength, wvel, wmat), ci, cj, real, params, deltas, normal,
+                    cpoint, fn_a, fs_el, force, dt, False, pos, pos)
 
 
-@pkernel
+@kernel
 def wall_forces_scatter(law, pos, vel, angvel, radius, mass, material, mats, wkind, wpoint, waxis, wradius,
                         wlength, wvel, wmat, ci, cj, real, params, deltas, normal, cpoint, fn_a, fs_el,
                         force, dt, out_f, out_t):
-    """:func:`wall_forces` fused with the sums (adds to ``out_f``, ``out_t``); one thread only."""
-    for c in prange(ci.shape[0]):
-        if _wall_contact(law, c, pos, vel, angvel, radius, mass, material, mats, wkind, wpoint, waxis,
-                         wradius, wlength, wvel, wmat, ci, cj, real, params, deltas, normal, cpoint, fn_a,
-                         fs_el, force, dt):
-            scatter_force(c, ci[c], -1.0, force, cpoint, pos, out_f, out_t)
+    """:func:`wall_forces` fused with the sums (adds to ``out_f``, ``out_t``); one thread only (serial kernel)."""
+    _wall_range(law, 0, ci.shape[0], pos, vel, angvel, radius, mass, material, mats,
+                (wkind, wpoint, waxis, wradius, wlength, wvel, wmat), ci, cj, real, params, deltas, normal,
+                cpoint, fn_a, fs_el, force, dt, True, out_f, out_t)
 
 
 @pkernel
