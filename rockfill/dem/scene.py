@@ -405,10 +405,9 @@ class Scene:
                                w.kind, w.point, w.axis, w.radius, w.length, w.velocity, w.material, wc.i, wc.j,
                                wc.real, wc.params, wc.delta, wc.normal, wc.cpoint, wc.fn, wc.fs_el,
                                wc.force, dt)
+            # both sums in one launch (~40 µs of CPU each on two threads with workqueue)
             pp, pe, wp, we = self._csr
-            KF.gather_forces(pp, pe, c.force, c.cpoint, p.pos, p.force, p.torque, False)
-            if wc.m:
-                KF.gather_forces(wp, we, wc.force, wc.cpoint, p.pos, p.force, p.torque, True)
+            KF.gather_contacts(pp, pe, c.force, c.cpoint, wp, we, wc.force, wc.cpoint, p.pos, p.force, p.torque)
         for k in self.force_kernels:
             k(self)
         if w.kind.shape[0]:

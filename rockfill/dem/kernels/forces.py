@@ -373,6 +373,55 @@ def wall_forces_scatter(law, pos, vel, angvel, radius, mass, material, mats, wki
                 cpoint, fn_a, fs_el, force, dt, True, out_f, out_t)
 
 
+@inline
+def _gather_one(ptr, ent, frc_, cpt_, p, px, py, pz, fx, fy, fz, tx, ty, tz):
+    for k in range(ptr[p], ptr[p + 1]):
+        # branch-free: the side (i or j) and whether the candidate touches are coin
+        # flips; a zero force adds nothing (the sums are never -0.0), so no test
+        e = ent[k]
+        neg = e >> 63  # -1 where p is body i, else 0
+        c = _U3 * _U(e ^ neg)  # ~e = -e - 1
+        sign = 1.0 + 2.0 * neg
+        gx = sign * frc_[c]
+        gy = sign * frc_[c + _U1]
+        gz = sign * frc_[c + _U2]
+        lx = cpt_[c] - px
+        ly = cpt_[c + _U1] - py
+        lz = cpt_[c + _U2] - pz
+        fx += gx
+        fy += gy
+        fz += gz
+        tx += ly * gz - lz * gy
+        ty += lz * gx - lx * gz
+        tz += lx * gy - ly * gx
+    return fx, fy, fz, tx, ty, tz
+
+
+@pkernel
+def gather_contacts(ptr, ent, force, cpoint, wptr, went, wforce, wcpoint, pos, out_f, out_t):
+    """Two :func:`gather_forces` (sphere pairs, then walls) in one launch; the same sums in the same order."""
+    frc_ = _flat(force)
+    cpt_ = _flat(cpoint)
+    wfrc_ = _flat(wforce)
+    wcpt_ = _flat(wcpoint)
+    pos_ = _flat(pos)
+    of_ = _flat(out_f)
+    ot_ = _flat(out_t)
+    for p in prange(out_f.shape[0]):
+        q = _U3 * _U(p)
+        px = pos_[q]
+        py = pos_[q + _U1]
+        pz = pos_[q + _U2]
+        fx, fy, fz, tx, ty, tz = _gather_one(ptr, ent, frc_, cpt_, p, px, py, pz, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+        fx, fy, fz, tx, ty, tz = _gather_one(wptr, went, wfrc_, wcpt_, p, px, py, pz, fx, fy, fz, tx, ty, tz)
+        of_[q] = fx
+        of_[q + _U1] = fy
+        of_[q + _U2] = fz
+        ot_[q] = tx
+        ot_[q + _U1] = ty
+        ot_[q + _U2] = tz
+
+
 @pkernel
 def gather_forces(ptr, ent, force, cpoint, pos, out_f, out_t, accumulate):
     """Sum per-contact forces and their torques onto spheres.
