@@ -245,7 +245,9 @@ class Scene:
         -----
         Explicit, not done by the engine at its rebuilds: the breakage processor, the
         agglomerate builders, the recorders and the measurements address spheres by row.
-        Measured on the 10k random pack (1 thread): see ``benchmarks/engine_throughput.py``.
+        Measured (1 thread, CPU time, shared machine): the pair kernel of the 10k random pack
+        (rows in random order) 1370 -> 1161 µs a step, the whole step +6-8 %; no gain
+        where rows are already in lattice order (the FCC pack, the Table IV.3 agglomerate).
         """
         p = self.particles
         n = p.n

@@ -12,6 +12,12 @@ computation on that list only. They index flat views of the arrays with unsigned
 integers. Results are bit-identical to the plain one-pass loop (same operations in the
 same order per contact, sums in contact order); the speed-up is about 1.25x on a dense
 pack where half of the candidates touch (benchmarks/engine_throughput.py).
+
+On one thread the engine calls serial kernels (``*_scatter``): a ``prange`` launch costs
+~20 µs of CPU with the workqueue layer even on one thread. Their per-contact loops sit
+inside the inlined ``_pair_range``/``_wall_range`` helpers, which take the arrays once
+per block: a plain loop that calls an inlined helper with ~20 array arguments per contact
+pays reference counting at every contact (5x slower, measured).
 """
 
 from __future__ import annotations
