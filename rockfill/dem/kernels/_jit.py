@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import hashlib
 import os
+import types
 from pathlib import Path
 
 import numba
@@ -63,6 +64,22 @@ def kernel(fn):
 def pkernel(fn):
     """Parallel entry kernel (``njit(parallel=True, cache=True)``)."""
     return numba.njit(parallel=True, **_BASE)(fn)
+
+
+def serial_twin(parallel_kernel, name: str):
+    """Serial kernel compiled from the source of a :func:`pkernel` (``prange`` is ``range`` there).
+
+    For the one-thread path: the same loops in the same order, so results are
+    bit-identical, without a parallel launch. The twin is a copy of the Python function
+    under its own name, because numba names its cache files after the function: the two
+    compilations must not share one.
+    """
+    fn = parallel_kernel.py_func
+    twin = types.FunctionType(fn.__code__, fn.__globals__, name, fn.__defaults__, fn.__closure__)
+    twin.__qualname__ = name
+    twin.__module__ = fn.__module__
+    twin.__doc__ = f"One-thread twin of :func:`{fn.__name__}` (same source, no parallel launch)."
+    return kernel(twin)
 
 
 def inline(fn):

@@ -466,25 +466,7 @@ def gather_forces(ptr, ent, force, cpoint, pos, out_f, out_t, accumulate):
         px = pos_[q]
         py = pos_[q + _U1]
         pz = pos_[q + _U2]
-        for k in range(ptr[p], ptr[p + 1]):
-            # branch-free: the side (i or j) and whether the candidate touches are coin
-            # flips; a zero force adds nothing (the sums are never -0.0), so no test
-            e = ent[k]
-            neg = e >> 63  # -1 where p is body i, else 0
-            c = _U3 * _U(e ^ neg)  # ~e = -e - 1
-            sign = 1.0 + 2.0 * neg
-            gx = sign * frc_[c]
-            gy = sign * frc_[c + _U1]
-            gz = sign * frc_[c + _U2]
-            lx = cpt_[c] - px
-            ly = cpt_[c + _U1] - py
-            lz = cpt_[c + _U2] - pz
-            fx += gx
-            fy += gy
-            fz += gz
-            tx += ly * gz - lz * gy
-            ty += lz * gx - lx * gz
-            tz += lx * gy - ly * gx
+        fx, fy, fz, tx, ty, tz = _gather_one(ptr, ent, frc_, cpt_, p, px, py, pz, fx, fy, fz, tx, ty, tz)
         of_[q] = fx
         of_[q + _U1] = fy
         of_[q + _U2] = fz

@@ -7,7 +7,7 @@ import math
 import numpy as np
 from numba import prange
 
-from rockfill.dem.kernels._jit import inline, kernel, pkernel
+from rockfill.dem.kernels._jit import serial_twin, inline, kernel, pkernel
 
 _NCHUNK = 64  # fixed chunking: reductions do not depend on the thread count
 
@@ -189,51 +189,14 @@ def leapfrog(pos, vel, angvel, orient, force, torque, ext_force, mass, inertia, 
     out[2] = nb
 
 
-@kernel
-def leapfrog_serial(pos, vel, angvel, orient, force, torque, ext_force, mass, inertia, fixed, gravity,
-                    damping, dt, ref_pos, track_orientation, out):
-    """One-thread :func:`leapfrog`: the same chunks in the same order, bit-identical.
-
-    A parallel kernel launch costs ~20 µs of CPU with the workqueue layer even on one
-    thread (the work is handed to a pool thread); a serial kernel costs ~0.3 µs. The
-    helper takes the arrays once per chunk, so the per-sphere loop has no reference
-    counting (which makes a plain loop over an inlined helper with array arguments
-    several times slower than ``prange``).
-    """
-    n = pos.shape[0]
-    # one scratch row per chunk: [kinetic energy, max |x - ref|², n_bad]
-    acc = np.empty((_NCHUNK, 3))
-    chunk = (n + _NCHUNK - 1) // _NCHUNK
-    pos_ = _flat(pos)
-    vel_ = _flat(vel)
-    ang_ = _flat(angvel)
-    ori_ = _flat(orient)
-    frc_ = _flat(force)
-    trq_ = _flat(torque)
-    ext_ = _flat(ext_force)
-    ref_ = _flat(ref_pos)
-    g0 = gravity[0]
-    g1 = gravity[1]
-    g2 = gravity[2]
-    for t in range(_NCHUNK):
-        lo = t * chunk
-        hi = min(n, lo + chunk)
-        e, dm, nb = _leap_range(pos_, vel_, ang_, ori_, frc_, trq_, ext_, ref_, mass, inertia, fixed, g0, g1, g2,
-                                damping, dt, track_orientation, lo, hi)
-        acc[t, 0] = e
-        acc[t, 1] = dm
-        acc[t, 2] = nb
-    # the same left-to-right order as ndarray.sum / max over the chunks
-    e = 0.0
-    dm = 0.0
-    nb = 0.0
-    for t in range(_NCHUNK):
-        e += acc[t, 0]
-        dm = max(dm, acc[t, 1])
-        nb += acc[t, 2]
-    out[0] = e
-    out[1] = dm
-    out[2] = nb
+#: One-thread :func:`leapfrog`: the same source compiled without ``parallel`` (``prange``
+#: is ``range`` there), so the same chunks run in the same order and the results are
+#: bit-identical. A parallel launch costs ~20 µs of CPU with numba's workqueue layer even
+#: on one thread and ~1.5 µs with OpenMP; a serial kernel ~0.3 µs. The per-chunk helper
+#: takes the arrays once per chunk, so the per-sphere loop has no reference counting
+#: (which makes a plain loop over an inlined helper with array arguments several times
+#: slower than ``prange``).
+leapfrog_serial = serial_twin(leapfrog, "leapfrog_serial")
 
 
 @kernel
