@@ -77,6 +77,24 @@ def test_resume_finishes_an_interrupted_run(tmp_path, tiny):
     assert main(["crush", "run", str(tiny), "--out", str(tmp_path / "empty"), "--resume"]) == 2
 
 
+def test_resume_with_a_larger_max_strain_continues_the_run(tmp_path, tiny, capsys):
+    cfg = load_config(CrushingConfig, tiny)
+    longer = SingleParticleCrushingTest(cfg.model_copy(update={"run": cfg.run.model_copy(
+        update={"max_strain": 0.05})})).run()
+    out = tmp_path / "out"
+    assert main(["crush", "run", str(tiny), "--out", str(out), "--quiet"]) == 0
+    first = json.loads((out / "crush.json").read_text())["summary"]
+    assert first["steps"] < longer.steps
+    assert main(["crush", "run", str(tiny), "--out", str(out), "--resume", "--quiet",
+                 "--set", "run.max_strain=0.05"]) == 0
+    summary = json.loads((out / "crush.json").read_text())["summary"]
+    assert summary["steps"] == longer.steps and summary["peak_force"] == pytest.approx(longer.peak_force, rel=1e-12)
+    # anything else changed is refused, one line, exit 2
+    capsys.readouterr()
+    assert main(["crush", "run", str(tiny), "--out", str(out), "--resume", "--set", "run.loading_rate=0.2"]) == 2
+    assert "different config" in capsys.readouterr().err
+
+
 def test_study_and_calibrate_commands(tmp_path, tiny, capsys):
     out = tmp_path / "study"
     assert main(["crush", "study", "orientation", "--config", str(tiny), "--scheduler", "serial",

@@ -7,7 +7,16 @@
   in the thesis's pictures (Fig. IV.14A, "the agglomerate splits into two main pieces", with
   the tensile cracks drawn as the balls with broken bonds, Fig. IV.14C). A crack that has
   not yet cut the last bonds by 3 % strain still separates the particle visually; the
-  intact-bond components then remain one piece.
+  intact-bond components then remain one piece. A part held to the rest by a single intact
+  bond is cut off too (``cut_hinges``): a JCFPM bond carries no moment, so it is a pivot.
+* :func:`fit_crack_planes` — the plane of the broken bonds between two pieces (or of all of
+  them): its angle to the loading axis says whether the split is the vertical, Brazilian-like
+  plane through the platen contacts.
+
+Opening threshold: a broken bond is part of an open crack when its balls no longer touch
+(``gap = 0``). On the YADE-compatible Table IV.3 particles the pieces found do not change
+between gap = 0 and gap = 0.05 d_e (median opening of the broken bonds 2–45 % of d_e by 3 %
+strain), so the result does not hang on the threshold.
 """
 
 from __future__ import annotations
@@ -156,7 +165,70 @@ def count_main_pieces(radii, bonds, intact=None, *, min_fraction: float = 0.1) -
     return int(find_fragments(radii, bonds, intact).main_pieces(min_fraction).size)
 
 
-def find_crack_pieces(positions, radii, bonds, intact, *, gap: float = 0.0) -> Fragments:
+def find_bridges(n: int, pairs) -> np.ndarray:
+    """Which edges of an undirected graph are bridges (their removal disconnects it).
+
+    Parameters
+    ----------
+    n : int
+        Number of nodes.
+    pairs : array_like of int, shape (K, 2)
+        Edges; a repeated pair is two edges (neither is a bridge).
+
+    Returns
+    -------
+    ndarray of bool, shape (K,)
+
+    Notes
+    -----
+    Tarjan's low-link test, iterative (no recursion limit): edge (u, v) of the depth-first
+    tree is a bridge when ``low[v] > order[u]``. O(n + K).
+    """
+    e = np.asarray(pairs, dtype=np.int64).reshape(-1, 2)
+    k = e.shape[0]
+    out = np.zeros(k, dtype=bool)
+    if k == 0:
+        return out
+    ends = np.concatenate([e[:, 0], e[:, 1]])
+    other = np.concatenate([e[:, 1], e[:, 0]])
+    eid = np.concatenate([np.arange(k), np.arange(k)])
+    order_ = np.argsort(ends, kind="stable")
+    nbr, ids = other[order_].tolist(), eid[order_].tolist()
+    start = np.searchsorted(ends[order_], np.arange(n + 1)).tolist()
+    disc = [-1] * n
+    low = [0] * n
+    t = 0
+    for root in range(n):
+        if disc[root] >= 0 or start[root] == start[root + 1]:
+            continue
+        disc[root] = low[root] = t
+        t += 1
+        stack = [(root, -1, start[root])]
+        while stack:
+            u, via, pos = stack[-1]
+            if pos < start[u + 1]:
+                stack[-1] = (u, via, pos + 1)
+                v, ed = nbr[pos], ids[pos]
+                if ed == via:
+                    continue
+                if disc[v] < 0:
+                    disc[v] = low[v] = t
+                    t += 1
+                    stack.append((v, ed, start[v]))
+                elif disc[v] < low[u]:
+                    low[u] = disc[v]
+            else:
+                stack.pop()
+                if stack:
+                    w = stack[-1][0]
+                    if low[u] < low[w]:
+                        low[w] = low[u]
+                    if low[u] > disc[w]:
+                        out[via] = True
+    return out
+
+
+def find_crack_pieces(positions, radii, bonds, intact, *, gap: float = 0.0, cut_hinges: bool = True) -> Fragments:
     """Pieces of an agglomerate separated by its open cracks.
 
     Parameters
@@ -172,6 +244,11 @@ def find_crack_pieces(positions, radii, bonds, intact, *, gap: float = 0.0) -> F
     gap : float
         Surface separation [m] beyond which a broken bond counts as an open crack
         (default 0: the two balls no longer touch).
+    cut_hinges : bool
+        A part joined to the rest by one intact bond only (a bridge of the intact-bond graph)
+        is a piece of its own (default True): a JCFPM bond carries no moment, so one bond is
+        a pivot about which the part turns away, not a joint (the 603-ball particle opens
+        its split plane about a single bond at the bottom platen).
 
     Returns
     -------
@@ -208,6 +285,9 @@ def find_crack_pieces(positions, radii, bonds, intact, *, gap: float = 0.0) -> F
     if not cracked.any():
         return base
     held = b[ok]
+    if cut_hinges:
+        hinge = find_bridges(n, held)
+        held = held[~hinge]
     core_pairs = held[~cracked[held[:, 0]] & ~cracked[held[:, 1]]]
     raw = _components(n, core_pairs)
     # cores ranked by size so that a tie goes to the larger one
@@ -232,3 +312,123 @@ def find_crack_pieces(positions, radii, bonds, intact, *, gap: float = 0.0) -> F
         label[lost] = sizes.size + own[lost]
     _, dense = np.unique(label, return_inverse=True)
     return _fragments_from_labels(dense.ravel(), r)
+
+
+@dataclass(frozen=True)
+class CrackPlane:
+    """The crack surface between two pieces, fitted as a plane.
+
+    Attributes
+    ----------
+    pieces : tuple of int
+        The two pieces it separates (labels of the :class:`Fragments` it was fitted on).
+    n_bonds : int
+        Broken bonds joining the two pieces (the points fitted).
+    point : ndarray, shape (3,)
+        Centroid of the bond midpoints [m].
+    normal : ndarray, shape (3,)
+        Unit normal of the least-squares plane.
+    axis_angle : float
+        Angle between the plane and the loading axis [deg]: 0 = the plane contains the
+        axis direction (a vertical split), 90 = the plane is normal to it.
+    axis_offset : float
+        Distance from the plane to the loading line through ``center`` [m], measured
+        where the line crosses the plane's height, i.e. ``|n·(c − p)|`` projected off the axis.
+    thickness : float
+        RMS distance of the bond midpoints from the plane [m] (flatness of the crack).
+    """
+
+    pieces: tuple
+    n_bonds: int
+    point: np.ndarray
+    normal: np.ndarray
+    axis_angle: float
+    axis_offset: float
+    thickness: float
+
+
+def fit_crack_planes(positions, bonds, intact, labels=None, *, pieces=None, axis=(0.0, 0.0, 1.0),
+                     center=None, min_bonds: int = 3, bond_points=None) -> list:
+    """Planes of the broken bonds between pairs of pieces (thesis Fig. IV.14A: the split plane).
+
+    Parameters
+    ----------
+    positions : array_like, shape (N, 3)
+        Ball centres [m] (where the bond midpoints are taken).
+    bonds : array_like of int, shape (K, 2)
+        All bonds, broken or not.
+    intact : array_like of bool, shape (K,)
+        Which bonds still hold.
+    labels : array_like of int, shape (N,), optional
+        Piece of each ball (``Fragments.labels``). None: every broken bond is one crack
+        surface, fitted as one plane with ``pieces = (0, 0)`` (a crack that has not yet cut
+        the particle in two).
+    pieces : sequence of int, optional
+        Pieces whose mutual interfaces are fitted (default: every piece).
+    axis : array_like, shape (3,)
+        Loading direction (default z).
+    center : array_like, shape (3,), optional
+        A point of the loading line [m] (default: mean ball position).
+    min_bonds : int
+        Interfaces with fewer broken bonds are skipped (default 3).
+    bond_points : array_like, shape (K, 3), optional
+        Where each bond sits [m] (e.g. the engine's break positions, which a ball thrown off
+        after its break does not move); default: midpoints of ``positions``.
+
+    Returns
+    -------
+    list of CrackPlane
+        One per pair of pieces with at least ``min_bonds`` broken bonds between them,
+        most bonds first.
+
+    Notes
+    -----
+    A Brazilian-like split of a sphere between platens (thesis Ch. IV §3.3) shows as a plane
+    with ``axis_angle`` near 0 and ``axis_offset`` small against the radius. The normal is the
+    eigenvector of the smallest eigenvalue of the midpoints' covariance.
+    """
+    p = np.asarray(positions, dtype=float)
+    b = np.asarray(bonds, dtype=np.int64).reshape(-1, 2)
+    ok = np.asarray(intact, dtype=bool).ravel()
+    lab = np.zeros(p.shape[0] if p.ndim == 2 else 0, np.int64) if labels is None else \
+        np.asarray(labels, dtype=np.int64).ravel()
+    if p.ndim != 2 or p.shape[1] != 3 or lab.size != p.shape[0]:
+        raise InputError("positions (N, 3) and labels (N,) must describe the same balls", field="labels",
+                         value=lab.size, allowed=str(p.shape[0]))
+    if ok.size != b.shape[0]:
+        raise InputError("intact mask must have one entry per bond", field="intact", value=ok.size,
+                         allowed=str(b.shape[0]))
+    ax = np.asarray(axis, dtype=float)
+    if ax.shape != (3,) or not np.linalg.norm(ax) > 0:
+        raise InputError("loading axis must be a non-zero 3-vector", field="axis", value=str(axis))
+    ax = ax / np.linalg.norm(ax)
+    c = p.mean(axis=0) if center is None else np.asarray(center, dtype=float)
+    la, lb = lab[b[:, 0]], lab[b[:, 1]]
+    cut = ~ok & ((la != lb) | (labels is None))
+    if pieces is not None:
+        keep = np.isin(la, list(pieces)) & np.isin(lb, list(pieces))
+        cut &= keep
+    lo, hi = np.minimum(la, lb)[cut], np.maximum(la, lb)[cut]
+    if bond_points is None:
+        mid = 0.5 * (p[b[cut, 0]] + p[b[cut, 1]])
+    else:
+        bp = np.asarray(bond_points, dtype=float)
+        if bp.shape != (b.shape[0], 3):
+            raise InputError("bond_points must be one row of 3 per bond", field="bond_points", value=bp.shape,
+                             allowed=f"({b.shape[0]}, 3)")
+        mid = bp[cut]
+    out = []
+    for u, v in {(int(x), int(y)) for x, y in zip(lo, hi)}:
+        m = mid[(lo == u) & (hi == v)]
+        if m.shape[0] < max(3, int(min_bonds)):
+            continue
+        pt = m.mean(axis=0)
+        w, vec = np.linalg.eigh(np.cov((m - pt).T))
+        n = vec[:, 0]
+        ang = float(np.degrees(np.arcsin(min(1.0, abs(float(n @ ax))))))
+        # the loading line c + s·ax meets the plane's height at the foot nearest pt
+        foot = c + ((pt - c) @ ax) * ax
+        out.append(CrackPlane(pieces=(u, v), n_bonds=int(m.shape[0]), point=pt, normal=n, axis_angle=ang,
+                              axis_offset=float(abs((foot - pt) @ n)), thickness=float(np.sqrt(max(w[0], 0.0)))))
+    out.sort(key=lambda cp: -cp.n_bonds)
+    return out

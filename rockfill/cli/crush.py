@@ -1,6 +1,7 @@
 """``rockfill crush …``: the virtual single-particle crushing test, its studies and calibration.
 
-* ``rockfill crush run CONFIG.toml [--out] [--resume] [--vtk-every N]`` — one test;
+* ``rockfill crush run CONFIG.toml [--out] [--resume] [--vtk-every N] [--set section.field=value]``
+  — one test; ``--resume --set run.max_strain=0.05`` continues a finished 3 % run to 5 %;
 * ``rockfill crush study NAME [--quick] [--workers N] [--scheduler ADDR] [--out]`` — a
   parametric study of thesis Ch. IV §3 (``rockfill crush studies`` lists them);
 * ``rockfill crush calibrate (--target-strength MPa | --record CSV) CONFIG.toml`` — t, c, E by
@@ -100,15 +101,21 @@ def run(config: ConfigArg,
         out: Annotated[Path, typer.Option("--out", "-o", help="Output folder.")] = Path("rockfill-out/crush"),
         resume: Annotated[bool, typer.Option(help="Resume from the checkpoint in --out.")] = False,
         vtk_every: Annotated[Optional[int], typer.Option(help="Write a VTK frame every N steps.")] = None,
+        set_: Annotated[Optional[list[str]], typer.Option(
+            "--set", help="Override a config field, section.field=value (repeatable); with --resume only "
+                          "run.max_strain may differ from the checkpoint's (a continuation).")] = None,
         quiet: bool = False):
     """One crushing test: force–displacement, broken bonds, σ_f = F_f/d² (Eq. IV.4), fragments."""
     from rich.console import Console
 
+    from rockfill.config import parse_overrides, with_overrides
     from rockfill.experiments.single_crushing import SingleParticleCrushingTest
 
     if vtk_every is not None and vtk_every < 1:
         raise InputError("must be >= 1", field="--vtk-every", value=vtk_every)
     cfg = _load(config)
+    if set_:
+        cfg = with_overrides(cfg, parse_overrides(set_))
     out.mkdir(parents=True, exist_ok=True)
     ck = out / "checkpoint.npz"
     if not resume:

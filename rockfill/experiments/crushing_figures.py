@@ -77,10 +77,17 @@ def plot_study(name: str, runs: pd.DataFrame, summary: pd.DataFrame, curves: dic
                         label=lab if i == 0 else None)
                 a2.plot(q["ball_diameter"] * 1e3, q["strength"] / 1e6, ls="none", color=f"C{i}", **mk)
         a1.axvline(5000, color="0.6", ls=":", label="5000 balls")
-        a1.set(xlabel="number of balls N_e", ylabel="σ_f [MPa]", title="(A) σ_f against N_e (lattice network)")
+        a1.set(xlabel="number of balls N_e", ylabel="σ_f [MPa]", title="(A) σ_f against N_e")
         a2.set(xlabel="elementary ball diameter d_e [mm]", ylabel="σ_f [MPa]", title="(B) σ_f against d_e")
         a1.legend(fontsize=8)
         a2.legend(fontsize=8)
+        if "bonded_share" in s:
+            # the "yade" network bonds a share of the touching pairs that varies with d_e
+            a3 = a1.twinx()
+            t = s[s["orientation"] == s["orientation"].min()].sort_values("n_balls")
+            a3.semilogx(t["n_balls"], t["bonded_share"], "k:", lw=1)
+            a3.set_ylim(0, 1.05)
+            a3.set_ylabel("bonded share of touching pairs (dotted)")
         figs["strength"] = fig
     elif name == "ball_size":
         fig, ax = plt.subplots(figsize=(6, 4.2))

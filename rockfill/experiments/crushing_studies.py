@@ -10,7 +10,7 @@ name                      varies                                             the
 ========================  =================================================  ==============
 ``loading_rate``          platen speed 0.001–0.32 m/s                        Fig. IV.9
 ``ball_size``             d_e 1.90 → 0.36 mm (24 → 6433 balls, REV)          Fig. IV.10
-``rev``                   the same + 0.33 mm, builder "lattice", 0° and 90°  Fig. IV.10
+``rev``                   the same + 0.33 mm, 0° and 90°, bonded share       Fig. IV.10
 ``orientation``           HCP tilt 0°, 30°, 60°, 90°                         Fig. IV.12
 ``agglomerate_size``      d and d_e together (π groups of Eq. IV.16 fixed)   Fig. IV.15
 ``size_flaws``            d at fixed d_e, intact and 10 % deleted balls      Fig. IV.16
@@ -35,7 +35,10 @@ scaling changes the network (775 → 675 bonds at 230 balls) and σ_f by tens of
 (ii) the coarse quick agglomerates bond 55–72 % of their touching pairs against 44 % for the
 thesis's 6433 balls, so they are stronger and often do not split by 3 % strain
 (``runs_without_failure`` in the findings counts runs whose σ_f is the end force). The
-``rev`` study therefore uses the ``lattice`` network, the same at every d_e.
+``rev`` study uses the config's builder and reports the bonded share (bonds / touching pairs)
+per d_e: run it with the default config for the thesis's network and with
+``single_crushing_lattice.toml`` for the ``lattice`` network (the same at every d_e) at its
+calibrated strength (at Table IV.3 strengths the lattice network mostly does not fail by 3 %).
 
 Pieces: every run reports the main pieces (≥ 10 % of the volume) both as components of the
 intact bonds (``main_pieces``) and as pieces separated by open cracks
@@ -200,8 +203,7 @@ def _cases_rev(cfg, quick):
         for v in d:
             if o == 0.0 or v >= REV_SECOND_ORIENTATION_FROM:
                 out.append(({"ball_diameter": _si(v), "orientation": o},
-                            {"agglomerate.ball_diameter": _si(v), "agglomerate.orientation": o,
-                             "agglomerate.builder": "lattice"}, False))
+                            {"agglomerate.ball_diameter": _si(v), "agglomerate.orientation": o}, False))
     return out
 
 
@@ -295,10 +297,11 @@ STUDIES: dict[str, StudyDefinition] = {s.name: s for s in (
                     _cases_loading_rate, "Peak force and broken bonds against the platen speed."),
     StudyDefinition("ball_size", "Effect of elementary ball size (REV)", "Fig. IV.10", "ball_diameter", None,
                     _cases_ball_size, "σ_f and ball number N_e against d_e at fixed d."),
-    StudyDefinition("rev", "REV with the lattice network (every touching pair bonded)", "Fig. IV.10", "n_balls",
+    StudyDefinition("rev", "REV: strength against the ball number", "Fig. IV.10", "n_balls",
                     "orientation", _cases_rev,
-                    "σ_f against the ball number N_e at fixed d, builder 'lattice' (the same network at every "
-                    "d_e), 0° and 90° HCP; does σ_f settle above ≈5000 balls?"),
+                    "σ_f against the ball number N_e at fixed d with the config's bond network ('yade': the "
+                    "thesis's, bonded share varying with d_e; 'lattice': every touching pair, e.g. "
+                    "single_crushing_lattice.toml), 0° and 90° HCP; does σ_f settle above ≈5000 balls?"),
     StudyDefinition("orientation", "Effect of HCP orientation", "Fig. IV.12", "orientation", None,
                     _cases_orientation, "Force–displacement curves for lattice tilts 0–90°."),
     StudyDefinition("agglomerate_size", "Buckingham π check (Eq. IV.16)", "Fig. IV.15", "diameter", None,
@@ -414,14 +417,16 @@ def tabulate_study(name: str, runs: pd.DataFrame) -> pd.DataFrame:
     for q in ("strength", "peak_force", "displacement_at_peak"):
         out[f"{q}_mean"] = g[q].mean()
         out[f"{q}_std"] = g[q].std(ddof=1).fillna(0.0)
-    for q in ("n_balls", "n_bonds", "broken_at_peak", "main_pieces", "crack_main_pieces"):
+    for q in ("n_balls", "n_bonds", "n_touching", "bonded_share", "broken_at_peak", "main_pieces",
+              "crack_main_pieces"):
         if q in runs:
             out[q] = g[q].mean()
     return out.reset_index()
 
 
 def _label_columns(runs):
-    results = {"peak_force", "strength", "displacement_at_peak", "n_balls", "n_bonds", "broken_tensile_at_peak",
+    results = {"peak_force", "strength", "displacement_at_peak", "n_balls", "n_bonds", "n_touching", "bonded_share",
+               "failed", "crack_axis_angle", "crack_axis_offset", "crack_thickness", "broken_tensile_at_peak",
                "broken_shear_at_peak", "broken_tensile_end", "broken_shear_end", "n_fragments", "steps", "dt",
                "wall_time", "rule", "seat", "seated", "removed_balls", "broken_at_peak", "broken_end",
                "main_pieces", "crack_main_pieces", "crack_largest_fraction", "largest_fraction",
@@ -526,6 +531,10 @@ def assess_study(name: str, runs: pd.DataFrame, summary: pd.DataFrame, curves: d
             n, st = t["n_balls"].to_numpy(), t["strength_mean"].to_numpy()
             key = f"{o:g}deg"
             f[f"strength_by_n_balls_{key}"] = {int(a): float(b) for a, b in zip(n, st)}
+            if "bonded_share" in t:
+                # the "yade" network's share of bonded touching pairs comes from rounding and
+                # varies with d_e; the "lattice" network's is 1
+                f[f"bonded_share_by_n_balls_{key}"] = {int(a): float(b) for a, b in zip(n, t["bonded_share"])}
             for lo in (1000, 2000, 5000):
                 sel = st[n >= lo]
                 f[f"strength_spread_from_{lo}_{key}"] = (float(np.ptp(sel) / sel.mean()) if sel.size > 1

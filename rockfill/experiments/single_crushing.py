@@ -23,6 +23,15 @@ then never reaches the coarse body one layer spacing below (0.61 mm at d_e = 0.7
 0.225 mm of travel). No intact carved HCP sphere has such a ball, so the thesis's and YADE's
 scenes are unchanged. Optionally (``stress > 0``) the travel is counted from a seating load.
 
+Continuation: a finished run's checkpoint resumes under a config that differs only by a
+larger ``run.max_strain`` (``rockfill crush run … --resume --set run.max_strain=0.05``), so a
+particle that has not separated by 3 % is carried on to 4–5 % without rerunning the first 3 %;
+the result is the uninterrupted longer run, step for step.
+
+Pieces: ``fragments`` (intact-bond components) and ``crack_pieces`` (open cracks, a single
+bond being a pivot, :func:`~rockfill.breakage.fragments.find_crack_pieces`), and
+``crack_plane``, the plane of the broken bonds with its angle to the loading axis.
+
 Usage::
 
     res = SingleParticleCrushingTest(CrushingConfig()).run(progress=True)
@@ -203,6 +212,12 @@ class CrushingTestResult:
         False if the seating load was not reached within ``seating.max_approach·d``.
     removed_balls : int
         Unsupported balls removed before the test (``seating.min_contacts``).
+    n_touching : int
+        Geometrically touching ball pairs of the agglomerate (``bonded_share = n_bonds/n_touching``).
+    crack_plane : CrackPlane or None
+        Plane of all broken bonds at the end (:func:`~rockfill.breakage.fragments.fit_crack_planes`
+        with no pieces): ``axis_angle`` 0° is a vertical split along the loading axis (the
+        Brazilian-like failure of thesis Fig. IV.14); None with fewer than 3 broken bonds.
     """
 
     record: CrushingRecord
@@ -224,6 +239,19 @@ class CrushingTestResult:
     removed_balls: int = 0
     crack_pieces: object = field(default=None, repr=False)
     pieces_history: pd.DataFrame = field(default=None, repr=False)
+    n_touching: int = 0
+    crack_plane: object = field(default=None, repr=False)
+
+    @property
+    def bonded_share(self) -> float:
+        """Initial bonds over geometrically touching pairs (1 for ``builder = "lattice"``; the
+        ``"yade"`` network's share comes from YADE's rounding and varies with d_e)."""
+        return self.n_bonds / self.n_touching if self.n_touching > 0 else float("nan")
+
+    @property
+    def failed(self) -> bool:
+        """True if ``find_failure`` found a failure drop (not the end force of a run that never split)."""
+        return self.rule != "global max"
 
     @property
     def main_pieces(self) -> tuple:
@@ -238,7 +266,8 @@ class CrushingTestResult:
     def summary(self) -> dict:
         """Scalars of the result, JSON-ready."""
         return dict(peak_force=self.peak_force, strength=self.strength, displacement_at_peak=self.displacement_at_peak,
-                    n_balls=self.n_balls, n_bonds=self.n_bonds, broken_tensile_at_peak=self.broken_at_peak[0],
+                    n_balls=self.n_balls, n_bonds=self.n_bonds, n_touching=self.n_touching,
+                    bonded_share=self.bonded_share, failed=self.failed, broken_tensile_at_peak=self.broken_at_peak[0],
                     broken_shear_at_peak=self.broken_at_peak[1],
                     broken_tensile_end=int((self.breaks["mode"] == "tensile").sum()),
                     broken_shear_end=int((self.breaks["mode"] == "shear").sum()),
@@ -247,6 +276,9 @@ class CrushingTestResult:
                     steps=self.steps, dt=self.dt, wall_time=self.wall_time, rule=self.rule, seat=self.seat,
                     seated=self.seated, removed_balls=self.removed_balls, main_pieces=self.main_pieces[0],
                     crack_main_pieces=self.main_pieces[1],
+                    crack_axis_angle=self.crack_plane.axis_angle if self.crack_plane else float("nan"),
+                    crack_axis_offset=self.crack_plane.axis_offset if self.crack_plane else float("nan"),
+                    crack_thickness=self.crack_plane.thickness if self.crack_plane else float("nan"),
                     crack_largest_fraction=float(self.crack_pieces.volume_fractions[0])
                     if self.crack_pieces is not None else float("nan"))
 
@@ -287,6 +319,23 @@ def _piece_counts(scene):
     fc = find_crack_pieces(p.pos, p.radius, pairs, b.intact)
     return (int(fb.main_pieces(0.1).size), int(fc.main_pieces(0.1).size), float(fb.volume_fractions[0]),
             float(fc.volume_fractions[0]))
+
+
+def _check_continuation(stored_json: str, config, source) -> None:
+    """A checkpoint resumes under the config that wrote it, or one that only runs further.
+
+    ``run.max_strain`` may grow (a continuation of a test that did not separate by 3 %, e.g.
+    to 4–5 %); every other field must be equal, so a resumed run is the uninterrupted one.
+    """
+    import json
+
+    old, new = json.loads(stored_json), json.loads(config.model_dump_json())
+    s_old, s_new = old["run"].pop("max_strain"), new["run"].pop("max_strain")
+    if old != new:
+        raise InputError("checkpoint was written by a different config", source=str(source), field="config")
+    if s_new < s_old:
+        raise InputError("a resumed run cannot stop before the checkpointed one", source=str(source),
+                         field="run.max_strain", value=s_new, allowed=f">= {s_old:g}")
 
 
 class SingleParticleCrushingTest:
@@ -449,8 +498,7 @@ class SingleParticleCrushingTest:
             except (OSError, KeyError, ValueError):
                 raise InputError("checkpoint without its history file", source=str(ck),
                                  allowed=str(hist_path)) from None
-            if stored_cfg != cfg_json:
-                raise InputError("checkpoint was written by a different config", source=str(ck), field="config")
+            _check_continuation(stored_cfg, self.config, ck)
             rows = [tuple(x) for x in table if x[0] <= scene.step_count]
             self.build_agglomerate()
             resumed = True
@@ -561,7 +609,7 @@ class SingleParticleCrushingTest:
                              "crack_piece": cracks.labels}, walls=walls)
 
     def _result(self, scene, rows, wall, seat, pieces=()) -> CrushingTestResult:
-        from rockfill.breakage.fragments import find_crack_pieces, find_fragments
+        from rockfill.breakage.fragments import find_crack_pieces, find_fragments, fit_crack_planes
         from rockfill.lab.crushing import find_failure
 
         c = self.config
@@ -591,6 +639,10 @@ class SingleParticleCrushingTest:
         frag = find_fragments(scene.particles.radius, np.stack([b.list.i, b.list.j], 1), b.list.intact)
         cracks = find_crack_pieces(scene.particles.pos, scene.particles.radius, np.stack([b.list.i, b.list.j], 1),
                                    b.list.intact)
+        pos = np.asarray(scene.particles.pos)
+        # break positions: a ball thrown off after its break does not drag the plane away
+        plane = fit_crack_planes(pos, np.stack([b.list.i, b.list.j], 1), b.list.intact, center=agg.center,
+                                 bond_points=b.list.break_pos)
         ph = pd.DataFrame(np.array(pieces, float).reshape(-1, len(_PIECE_COLS)), columns=list(_PIECE_COLS))
         for k in ("step", "bond_pieces", "crack_pieces"):
             ph[k] = ph[k].astype(np.int64)
@@ -602,7 +654,7 @@ class SingleParticleCrushingTest:
             fragments=frag, wall_time=float(wall), steps=int(scene.step_count), history=hist, dt=float(scene.dt),
             rule=fail.rule, seat=seat, seated=seated and seat < cap * (1 - 1e-12) if self.seating_force() > 0
             else True, removed_balls=int(agg.meta.get("unsupported_removed", 0)), crack_pieces=cracks,
-            pieces_history=ph)
+            pieces_history=ph, n_touching=int(agg.n_touching), crack_plane=plane[0] if plane else None)
 
 
 def run_crushing(config: CrushingConfig | dict | None = None, **kwargs) -> CrushingTestResult:

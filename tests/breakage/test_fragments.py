@@ -132,3 +132,107 @@ def test_crack_pieces_bad_inputs():
         find_crack_pieces(np.zeros((2, 2)), [1.0, 1.0], [[0, 1]], [False])
     with pytest.raises(InputError, match="gap"):
         find_crack_pieces(np.zeros((2, 3)), [1.0, 1.0], [[0, 1]], [False], gap=-1.0)
+
+
+@pytest.mark.parametrize("tilt_deg", [0.0, 30.0, 90.0])
+def test_crack_plane_of_a_cut_agglomerate_has_the_cut_orientation(tilt_deg):
+    from rockfill.breakage.fragments import fit_crack_planes
+
+    agg = build_agglomerate(7.76e-3, 0.5e-3)
+    p, b = agg.positions, agg.bonds
+    c = p.mean(axis=0)
+    # a cut plane through c + 0.4 mm along its normal, tilted tilt_deg from the loading axis z
+    t = np.radians(tilt_deg)
+    n = np.array([np.cos(t), 0.0, np.sin(t)])
+    side = (p - c) @ n > 0.4e-3
+    crossing = side[b[:, 0]] != side[b[:, 1]]
+    frag = find_fragments(agg.radii, b, ~crossing)
+    assert frag.n_fragments == 2
+    planes = fit_crack_planes(p, b, ~crossing, frag.labels, center=c)
+    assert len(planes) == 1
+    cp = planes[0]
+    assert cp.pieces == (0, 1) and cp.n_bonds == crossing.sum()
+    # bond midpoints sit within half a ball gap of the cut: the fitted plane has its tilt
+    assert cp.axis_angle == pytest.approx(tilt_deg, abs=4.0)
+    assert abs(abs(cp.normal @ n) - 1) < 0.01
+    assert cp.thickness < 0.5e-3 / 2
+    if tilt_deg == 0.0:
+        # a vertical plane 0.4 mm off the loading line
+        assert cp.axis_offset == pytest.approx(0.4e-3, abs=0.15e-3)
+
+
+def test_crack_planes_skip_pieces_without_broken_bonds_and_bad_inputs():
+    from rockfill.breakage.fragments import fit_crack_planes
+
+    agg = build_agglomerate(7.76e-3, 0.75e-3)
+    lab = np.zeros(agg.n_balls, int)
+    assert fit_crack_planes(agg.positions, agg.bonds, np.ones(agg.n_bonds, bool), lab) == []
+    with pytest.raises(InputError, match="labels"):
+        fit_crack_planes(agg.positions, agg.bonds, np.ones(agg.n_bonds, bool), lab[:-1])
+    with pytest.raises(InputError, match="axis"):
+        fit_crack_planes(agg.positions, agg.bonds, np.ones(agg.n_bonds, bool), lab, axis=(0, 0, 0))
+
+
+def test_crack_plane_of_all_broken_bonds_before_the_particle_splits():
+    from rockfill.breakage.fragments import fit_crack_planes
+
+    # a vertical crack through the centre that stops 1.5 mm short of the rim: one piece,
+    # but the broken bonds still make one vertical plane through the loading line
+    agg = build_agglomerate(7.76e-3, 0.5e-3)
+    p, b = agg.positions, agg.bonds
+    c = p.mean(axis=0)
+    y0 = p[np.argmin(np.abs(p[:, 1] - c[1])), 1] + 0.2e-3
+    crossing = ((p[b[:, 0], 1] - y0) * (p[b[:, 1], 1] - y0) < 0) & (np.abs(p[b, 0].mean(1) - c[0]) < 2.0e-3)
+    assert find_fragments(agg.radii, b, ~crossing).n_fragments == 1
+    (cp,) = fit_crack_planes(p, b, ~crossing, center=c)
+    assert cp.pieces == (0, 0) and cp.n_bonds == crossing.sum()
+    assert cp.axis_angle < 3.0 and abs(cp.normal[1]) > 0.99
+    assert cp.axis_offset == pytest.approx(abs(y0 - c[1]), abs=0.1e-3)
+
+
+def test_bridges_of_small_graphs():
+    from rockfill.breakage.fragments import find_bridges
+
+    # a triangle with a tail: only the tail edge is a bridge
+    assert find_bridges(4, [[0, 1], [1, 2], [2, 0], [2, 3]]).tolist() == [False, False, False, True]
+    # a doubled edge is two edges: neither is a bridge
+    assert find_bridges(3, [[0, 1], [0, 1], [1, 2]]).tolist() == [False, False, True]
+    # a path: every edge; two components and an isolated node are fine
+    assert find_bridges(6, [[0, 1], [1, 2], [3, 4]]).all()
+    assert find_bridges(2, np.zeros((0, 2), int)).size == 0
+
+
+def test_bridges_match_brute_force_on_a_random_graph():
+    from rockfill.breakage.fragments import _components, find_bridges
+
+    rng = np.random.default_rng(3)
+    n = 40
+    e = np.unique(np.sort(rng.integers(0, n, (70, 2)), axis=1), axis=0)
+    e = e[e[:, 0] != e[:, 1]]
+    base = np.unique(_components(n, e)).size
+    brute = [np.unique(_components(n, np.delete(e, k, axis=0))).size > base for k in range(len(e))]
+    assert find_bridges(n, e).tolist() == brute and any(brute)
+
+
+def test_a_split_held_by_one_bond_is_two_crack_pieces():
+    from rockfill.breakage.fragments import find_crack_pieces
+
+    # the 603-ball particle at 3 %: a vertical split plane whose last intact bond is a pivot
+    agg = build_agglomerate(7.76e-3, 0.75e-3)
+    p, b = agg.positions, agg.bonds
+    x0 = p[np.argmin(np.abs(p[:, 0] - p[:, 0].mean())), 0] + 0.75e-3 / 4
+    crossing = np.flatnonzero((p[b[:, 0], 0] - x0) * (p[b[:, 1], 0] - x0) < 0)
+    keep = crossing[np.argmin(p[b[crossing, 0], 2])]  # the lowest crossing bond holds
+    intact = np.ones(len(b), bool)
+    intact[crossing] = False
+    intact[keep] = True
+    right = p[:, 0] > x0
+    # the crack has opened except near the pivot: there its broken bonds still touch
+    opened = p.copy()
+    opened[right, 0] -= 1e-8  # pressed together (a touching lattice pair's gap is ±rounding)
+    opened[right & (p[:, 2] > p[b[keep], 2].max() + 1.5e-3), 0] += 5e-6
+    assert find_fragments(agg.radii, b, intact).n_fragments == 1
+    assert find_crack_pieces(opened, agg.radii, b, intact, cut_hinges=False).main_pieces().size == 1
+    pieces = find_crack_pieces(opened, agg.radii, b, intact)
+    assert pieces.main_pieces().size == 2
+    assert sorted(pieces.ball_counts[:2].tolist()) == sorted([int(right.sum()), int((~right).sum())])

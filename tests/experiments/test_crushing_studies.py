@@ -159,11 +159,15 @@ def test_weibull_study_uses_the_lab_functions(tmp_path):
     assert (tmp_path / "weibull_weibull.png").exists()
 
 
-def test_rev_rows_use_the_lattice_network_from_24_to_8000_balls():
+def test_rev_rows_use_the_configs_network_from_24_to_8000_balls():
     from rockfill.experiments.single_crushing import SingleParticleCrushingTest
 
     rows = CS.study_rows("rev")
-    assert all(r["overrides"]["agglomerate.builder"] == "lattice" for r in rows)
+    assert all("agglomerate.builder" not in r["overrides"] for r in rows)
+    assert {r["base"]["agglomerate"]["builder"] for r in rows} == {"yade"}
+    lattice = CS.study_rows("rev", CS.load_default_config().model_copy(
+        update={"agglomerate": CS.load_default_config().agglomerate.model_copy(update={"builder": "lattice"})}))
+    assert {r["base"]["agglomerate"]["builder"] for r in lattice} == {"lattice"}
     zero = [r for r in rows if r["orientation"] == 0.0]
     ninety = [r for r in rows if r["orientation"] == 90.0]
     assert len(zero) == 13 and 5 <= len(ninety) < len(zero)
@@ -179,8 +183,10 @@ def test_assess_rev_settling_check_can_fail():
     n = [500, 2000, 6433, 8449]
     summary = pd.DataFrame({"orientation": [0.0] * 4, "n_balls": n, "ball_diameter": [1e-3, 0.6e-3, 0.36e-3, 0.33e-3],
                             "strength_mean": [15e6, 12e6, 11.4e6, 11.2e6], "peak_force_mean": [1.0] * 4})
+    summary["bonded_share"] = [0.66, 0.55, 0.44, 0.47]
     f = CS.assess_study("rev", runs, summary)
     assert f["check_settled_at_5000"] and f["max_balls"] == 8449
+    assert f["bonded_share_by_n_balls_0deg"] == {500: 0.66, 2000: 0.55, 6433: 0.44, 8449: 0.47}
     assert f["strength_spread_from_5000_0deg"] == pytest.approx(0.2 / 11.3)
     summary["strength_mean"] = [15e6, 12e6, 11.4e6, 9.0e6]
     assert not CS.assess_study("rev", runs, summary)["check_settled_at_5000"]

@@ -106,6 +106,42 @@ def test_resume_is_exact(tmp_path):
         SingleParticleCrushingTest(other).run(checkpoint=ck)
 
 
+def test_a_finished_run_continues_to_a_larger_strain_exactly(tmp_path):
+    def cfg(strain):
+        return CrushingConfig.from_dict({**SMALL, "run": {"loading_rate": 0.1, "checkpoint_every": 2500,
+                                                          "max_strain": strain}})
+
+    ref = SingleParticleCrushingTest(cfg(0.02)).run()
+    ck = tmp_path / "crush.npz"
+    first = SingleParticleCrushingTest(cfg(0.01)).run(checkpoint=ck)
+    assert first.steps < ref.steps
+    res = SingleParticleCrushingTest(cfg(0.02)).run(checkpoint=ck)
+    assert res.steps == ref.steps
+    np.testing.assert_array_equal(res.history["force"], ref.history["force"])
+    assert res.breaks[["step", "mode", "bond"]].equals(ref.breaks[["step", "mode", "bond"]])
+    np.testing.assert_array_equal(res.crack_pieces.labels, ref.crack_pieces.labels)
+    # only max_strain may change, and only upwards
+    with pytest.raises(InputError, match="max_strain"):
+        SingleParticleCrushingTest(cfg(0.015)).run(checkpoint=ck)
+    with pytest.raises(InputError, match="different config"):
+        SingleParticleCrushingTest(CrushingConfig.from_dict(
+            {**SMALL, "run": {"loading_rate": 0.2, "checkpoint_every": 2500, "max_strain": 0.03}})).run(checkpoint=ck)
+
+
+def test_result_reports_bonded_share_and_crack_plane(res600):
+    from rockfill.breakage.agglomerates import build_agglomerate_yade
+
+    agg = build_agglomerate_yade(7.76e-3, 0.75e-3)
+    assert res600.n_touching == agg.n_touching > res600.n_bonds
+    assert res600.bonded_share == pytest.approx(res600.n_bonds / agg.n_touching)
+    s = res600.summary()
+    assert s["bonded_share"] == res600.bonded_share and s["failed"] == (res600.rule != "global max")
+    if len(res600.breaks) >= 3:
+        assert 0.0 <= s["crack_axis_angle"] <= 90.0 and s["crack_thickness"] >= 0.0
+    else:
+        assert res600.crack_plane is None and math.isnan(s["crack_axis_angle"])
+
+
 @pytest.mark.parametrize("data, field", [
     ({"agglomerate": {"ball_diameter": 5e-3}}, "agglomerate.ball_diameter"),
     ({"agglomerate": {"ball_diameter": -1.0}}, "agglomerate.ball_diameter"),
