@@ -28,7 +28,7 @@ ConfigArg = Annotated[Path, typer.Argument(help="TOML config of the test (see ro
 
 def _load(path: Path):
     from rockfill.config import load_config
-    from rockfill.experiments.single_crushing import CrushingConfig
+    from rockfill.experiments.crushing_config import CrushingConfig
 
     return load_config(CrushingConfig, path)
 

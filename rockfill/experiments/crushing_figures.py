@@ -10,7 +10,8 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from rockfill.experiments.crushing_studies import STUDIES, _EXACT_SCALES, _fit_power, valid_tests, weibull_records
+from rockfill.experiments.crushing_findings import _fit_power, valid_tests, weibull_records
+from rockfill.experiments.crushing_registry import _EXACT_SCALES, STUDIES
 
 __all__ = ["plot_study", "draw_errorbars"]
 

@@ -36,274 +36,34 @@ Usage::
 
     res = SingleParticleCrushingTest(CrushingConfig()).run(progress=True)
     res.peak_force, res.strength, res.broken_at_peak, res.fragments.ball_counts[:3]
+
+Modules (the experiments room, single-particle crushing):
+
+- :mod:`.crushing_config`: :class:`CrushingConfig` and its sections;
+- :mod:`.crushing_scene`: the agglomerate and the scene at the start of the test;
+- :mod:`.crushing_result`: :class:`CrushingTestResult`;
+- this module: :class:`SingleParticleCrushingTest` (run, checkpoints, VTK, result assembly),
+  :func:`run_crushing`, and the names above re-exported.
 """
 
 from __future__ import annotations
 
 import math
 import time as _time
-from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Literal
 
 import numpy as np
 import pandas as pd
-from pydantic import Field, field_validator
 
 from rockfill.atomic import atomic_savez
-from rockfill.config import ConfigModel, load_config, validate_config
+from rockfill.config import validate_config
 from rockfill.errors import InputError
+# re-exported: the config and result were defined here before the split
+from rockfill.experiments.crushing_config import (
+    AgglomerateSection, CrushingConfig, MaterialSection, PlatenSection, RunSection, SeatingSection)
+from rockfill.experiments.crushing_result import CrushingTestResult
+from rockfill.experiments.crushing_scene import build_crushing_agglomerate, build_crushing_scene
 from rockfill.records import CrushingRecord
-
-# ----------------------------------------------------------------------------- config
-
-
-class AgglomerateSection(ConfigModel):
-    """The bonded particle (C1)."""
-
-    diameter: float = Field(7.5e-3, gt=0, le=1.0, description="particle size d [m]: σ_f = F_f/d², strain = travel/d")
-    carve_diameter: float | None = Field(7.76e-3, gt=0, le=1.0,
-                                         description="diameter of the carving sphere [m]; None = diameter")
-    ball_diameter: float = Field(0.36e-3, gt=0, description="elementary ball diameter d_e [m]")
-    orientation: float = Field(0.0, ge=-180.0, le=180.0, description="HCP tilt from the horizontal [deg]")
-    builder: Literal["yade", "lattice"] = Field(
-        "yade", description="'yade': YADE's first-step bond test (rounding-made network of the thesis); "
-                            "'lattice': every lattice neighbour within γ_int·d_e bonded")
-    gamma_int: float = Field(1.0, ge=1.0, le=2.0, description="interaction range coefficient γ_int [-] (Eq. IV.11)")
-    flaw_volume_ratio: float = Field(0.0, ge=0.0, lt=0.9, description="fraction of the ball volume deleted [-]")
-    n_flaws: int = Field(0, ge=0, description="number of flaws of flaw_size touching balls")
-    flaw_size: int = Field(1, ge=1, le=13, description="balls per flaw")
-    seed: int = Field(0, ge=0, description="seed of the flaw positions")
-
-    @field_validator("ball_diameter")
-    @classmethod
-    def _ball_fits(cls, v, info):
-        d = info.data.get("carve_diameter") or info.data.get("diameter")
-        if d is not None and v >= d / 2.0:
-            raise ValueError(f"ball larger than the agglomerate: must be < half the carving diameter {d:g} m")
-        return v
-
-
-class MaterialSection(ConfigModel):
-    """Elementary balls and their JCFPM bonds (B5, Table IV.3)."""
-
-    young: float = Field(6.0e9, gt=0, le=1e13, description="ball Young's modulus E [Pa]")
-    poisson: float = Field(0.3, ge=0.0, le=1.0, description="ball Poisson's ratio ν = k_s/k_n [-]")
-    density: float = Field(2680.0, gt=0, le=1e5, description="ball density ρ [kg/m³]")
-    friction_angle: float = Field(0.5, ge=0.0, lt=math.pi / 2, description="bond friction angle φ_b [rad]")
-    residual_friction_angle: float | None = Field(None, ge=0.0, lt=math.pi / 2,
-                                                  description="residual friction angle φ_c [rad]; None = φ_b")
-    tensile_strength: float = Field(20.6e6, ge=0.0, le=1e11, description="bond tensile strength t [Pa]")
-    cohesion: float = Field(206.0e6, ge=0.0, le=1e12, description="bond cohesion c [Pa]")
-    sheared_bond_friction: Literal["residual", "peak"] = Field(
-        "residual", description="friction of a bond broken in shear: 'residual' φ_c (Eq. IV.15) or 'peak' φ_b (YADE)")
-    tension_cutoff: Literal["yade", "none"] = Field(
-        "yade", description="'yade': shear test also fails bonds under F_n < -cA/tan φ_b; 'none': only t·A")
-
-
-class PlatenSection(ConfigModel):
-    """Rigid loading platens (Table IV.3)."""
-
-    young: float = Field(60.0e9, gt=0, le=1e13, description="platen Young's modulus [Pa]")
-    poisson: float = Field(0.45, ge=0.0, le=1.0, description="platen Poisson's ratio [-]")
-    friction_angle: float = Field(0.0, ge=0.0, lt=math.pi / 2, description="platen friction angle [rad]")
-    shape: Literal["disc", "plane"] = Field("disc", description="discs of the agglomerate's diameter, or planes")
-
-
-class RunSection(ConfigModel):
-    """Loading and numerics."""
-
-    loading_rate: float = Field(0.02, gt=0.0, le=10.0, description="top platen speed [m/s]")
-    max_strain: float = Field(0.03, gt=0.0, le=0.5, description="platen travel / d at which the test stops [-]")
-    damping: float = Field(0.8, ge=0.0, lt=1.0, description="Cundall local damping λ [-]")
-    dt_safety: float = Field(0.5, gt=0.0, le=1.0, description="dt = dt_safety × P-wave step [-]")
-    record_every: int = Field(100, ge=1, description="steps between force–displacement points")
-    checkpoint_every: int = Field(20000, ge=1, description="steps between checkpoints (with a checkpoint path)")
-    pieces_every: int = Field(5000, ge=1, description="steps between counts of the main pieces (pieces_history)")
-    threads: int | None = Field(None, ge=1, le=256, description="numba threads; None = engine default")
-
-
-class SeatingSection(ConfigModel):
-    """How the platens first take hold of the particle (the same for both builders).
-
-    The platens start at the particle's extreme ball surfaces along the loading axis. Balls
-    touching fewer than ``min_contacts`` others are removed first (they would roll off a
-    frictionless platen: bonds carry no moment); a no-op on every intact carved HCP sphere.
-    With ``stress > 0`` the platen travel is counted, as in a lab test, from the first time
-    the force reaches the seating load ``F_s = stress·d²``, and the test runs on to
-    ``max_strain`` beyond that point; a test not seated by ``max_approach·d`` of travel is
-    flagged ``seated = False`` and its zero put there.
-    """
-
-    min_contacts: int = Field(3, ge=0, le=12,
-                              description="balls touching fewer than this many others are removed, repeatedly [-]")
-    stress: float = Field(0.0, ge=0.0, le=1e9,
-                          description="seating load / d² [Pa]; 0 = travel counted from the start position")
-    max_approach: float = Field(0.03, gt=0.0, le=0.5,
-                                description="platen travel / d allowed before the seating load is reached [-]")
-
-
-class CrushingConfig(ConfigModel):
-    """Single-particle crushing test; every field in SI units. Defaults = Table IV.3."""
-
-    agglomerate: AgglomerateSection = AgglomerateSection()
-    material: MaterialSection = MaterialSection()
-    platen: PlatenSection = PlatenSection()
-    run: RunSection = RunSection()
-    seating: SeatingSection = SeatingSection()
-
-    @classmethod
-    def from_toml(cls, path) -> "CrushingConfig":
-        """Read and validate a TOML config (one-line InputError naming the field)."""
-        return load_config(cls, path)
-
-    @classmethod
-    def from_dict(cls, data: dict, source: str = "<config>") -> "CrushingConfig":
-        return validate_config(cls, data, source)
-
-
-# ----------------------------------------------------------------------------- result
-
-
-@dataclass(frozen=True)
-class CrushingTestResult:
-    """Outcome of one simulated crushing test.
-
-    Attributes
-    ----------
-    record : CrushingRecord
-        Top-platen force [N] against platen travel [m], ``origin="simulation"``.
-    peak_force : float
-        Failure force ``F_f`` [N] (``find_failure`` on the record).
-    strength : float
-        ``σ_f = F_f/d²`` [Pa] (Eq. IV.4, ``d`` = agglomerate.diameter).
-    displacement_at_peak : float
-        Platen travel at the peak [m].
-    n_balls, n_bonds : int
-        Balls and initial bonds.
-    breaks : DataFrame
-        One row per broken bond: ``step, time, mode, x, y, z`` (+ ``bond, i, j``).
-    broken_at_peak : tuple of int
-        ``(tensile, shear)`` bonds broken up to the peak.
-    fragments : Fragments
-        Connected components of the intact bonds at the end.
-    crack_pieces : Fragments
-        Pieces separated by the open cracks at the end
-        (:func:`~rockfill.breakage.fragments.find_crack_pieces`).
-    pieces_history : DataFrame
-        ``step, travel, displacement, bond_pieces, crack_pieces, bond_largest, crack_largest``
-        every ``run.pieces_every`` steps: main pieces (≥ 10 % of the volume) by both
-        definitions and the largest piece's volume fraction.
-    wall_time : float
-        Seconds spent stepping (all sessions of a resumed run).
-    steps : int
-        Steps done.
-    history : DataFrame
-        ``step, time, travel, displacement, force, force_bottom, tensile, shear`` every
-        ``record_every`` steps; ``travel`` [m] from the start position, ``displacement`` [m]
-        from the seat (negative before it).
-    dt : float
-        Time step [s].
-    rule : str
-        Rule of ``find_failure`` that picked the peak.
-    seat : float
-        Platen travel at the seating load [m] (0 without one); the record starts there.
-    seated : bool
-        False if the seating load was not reached within ``seating.max_approach·d``.
-    removed_balls : int
-        Unsupported balls removed before the test (``seating.min_contacts``).
-    n_touching : int
-        Geometrically touching ball pairs of the agglomerate (``bonded_share = n_bonds/n_touching``).
-    crack_plane : CrackPlane or None
-        Plane of all broken bonds at the end (:func:`~rockfill.breakage.fragments.fit_crack_planes`
-        with no pieces): ``axis_angle`` 0° is a vertical split along the loading axis (the
-        Brazilian-like failure of thesis Fig. IV.14); None with fewer than 3 broken bonds.
-    """
-
-    record: CrushingRecord
-    peak_force: float
-    strength: float
-    displacement_at_peak: float
-    n_balls: int
-    n_bonds: int
-    breaks: pd.DataFrame
-    broken_at_peak: tuple
-    fragments: object
-    wall_time: float
-    steps: int
-    history: pd.DataFrame = field(default=None, repr=False)
-    dt: float = float("nan")
-    rule: str = ""
-    seat: float = 0.0
-    seated: bool = True
-    removed_balls: int = 0
-    crack_pieces: object = field(default=None, repr=False)
-    pieces_history: pd.DataFrame = field(default=None, repr=False)
-    n_touching: int = 0
-    crack_plane: object = field(default=None, repr=False)
-
-    @property
-    def bonded_share(self) -> float:
-        """Initial bonds over geometrically touching pairs (1 for ``builder = "lattice"``; the
-        ``"yade"`` network's share comes from YADE's rounding and varies with d_e)."""
-        return self.n_bonds / self.n_touching if self.n_touching > 0 else float("nan")
-
-    @property
-    def failed(self) -> bool:
-        """True if ``find_failure`` found a failure drop (not the end force of a run that never split)."""
-        return self.rule != "global max"
-
-    @property
-    def main_pieces(self) -> tuple:
-        """``(intact-bond pieces, crack pieces)`` holding ≥ 10 % of the ball volume each."""
-        cp = self.crack_pieces
-        return (int(self.fragments.main_pieces(0.1).size), int(cp.main_pieces(0.1).size) if cp is not None else -1)
-
-    @property
-    def steps_per_second(self) -> float:
-        return self.steps / self.wall_time if self.wall_time > 0 else float("nan")
-
-    def summary(self) -> dict:
-        """Scalars of the result, JSON-ready."""
-        return dict(peak_force=self.peak_force, strength=self.strength, displacement_at_peak=self.displacement_at_peak,
-                    n_balls=self.n_balls, n_bonds=self.n_bonds, n_touching=self.n_touching,
-                    bonded_share=self.bonded_share, failed=self.failed, broken_tensile_at_peak=self.broken_at_peak[0],
-                    broken_shear_at_peak=self.broken_at_peak[1],
-                    broken_tensile_end=int((self.breaks["mode"] == "tensile").sum()),
-                    broken_shear_end=int((self.breaks["mode"] == "shear").sum()),
-                    n_fragments=self.fragments.n_fragments,
-                    largest_fragments=[int(x) for x in self.fragments.ball_counts[:5]],
-                    steps=self.steps, dt=self.dt, wall_time=self.wall_time, rule=self.rule, seat=self.seat,
-                    seated=self.seated, removed_balls=self.removed_balls, main_pieces=self.main_pieces[0],
-                    crack_main_pieces=self.main_pieces[1],
-                    crack_axis_angle=self.crack_plane.axis_angle if self.crack_plane else float("nan"),
-                    crack_axis_offset=self.crack_plane.axis_offset if self.crack_plane else float("nan"),
-                    crack_thickness=self.crack_plane.thickness if self.crack_plane else float("nan"),
-                    crack_largest_fraction=float(self.crack_pieces.volume_fractions[0])
-                    if self.crack_pieces is not None else float("nan"))
-
-    def plot(self, ax=None):
-        """Force–displacement curve with the broken-bond counts on a second axis (Fig. IV.13)."""
-        import matplotlib.pyplot as plt
-
-        if ax is None:
-            _, ax = plt.subplots()
-        h = self.history
-        ax.plot(h["displacement"] * 1e3, h["force"], "k-", label="force")
-        ax.plot([self.displacement_at_peak * 1e3], [self.peak_force], "ro")
-        ax.set_xlabel("displacement [mm]")
-        ax.set_ylabel("force [N]")
-        ax2 = ax.twinx()
-        ax2.plot(h["displacement"] * 1e3, h["tensile"], "b--", label="tensile")
-        ax2.plot(h["displacement"] * 1e3, h["shear"], "g:", label="shear")
-        ax2.set_ylabel("broken bonds")
-        ax2.legend(loc="upper left")
-        ax.set_title(f"F_f = {self.peak_force:.0f} N, σ_f = {self.strength / 1e6:.2f} MPa "
-                     f"({self.n_balls} balls, {self.n_bonds} bonds)")
-        return ax
-
-
-# ----------------------------------------------------------------------------- test
 
 _HIST_COLS = ("step", "time", "displacement", "force", "force_bottom", "tensile", "shear")
 _PIECE_COLS = ("step", "travel", "bond_pieces", "crack_pieces", "bond_largest", "crack_largest")
@@ -366,59 +126,12 @@ class SingleParticleCrushingTest:
         """The agglomerate of the config (flaws included)."""
         if self._agg is not None:
             return self._agg
-        from rockfill.breakage.agglomerates import build_agglomerate, build_agglomerate_yade, drop_unsupported_balls
-        from rockfill.breakage.flaws import delete_volume_fraction, insert_flaws
-
-        a = self.config.agglomerate
-        d = a.carve_diameter or a.diameter
-        build = build_agglomerate_yade if a.builder == "yade" else build_agglomerate
-        agg = build(d, a.ball_diameter, orientation=a.orientation, gamma_int=a.gamma_int)
-        if a.flaw_volume_ratio > 0:
-            agg = delete_volume_fraction(agg, a.flaw_volume_ratio, seed=a.seed).agglomerate
-        if a.n_flaws > 0:
-            agg = insert_flaws(agg, a.n_flaws, a.flaw_size, seed=a.seed + 1).agglomerate
-        agg = drop_unsupported_balls(agg, self.config.seating.min_contacts)
-        if agg.n_balls < 2 or agg.n_bonds == 0:
-            raise InputError("agglomerate has no bonds", source="agglomerate", field="ball_diameter",
-                             value=a.ball_diameter, allowed="a ball much smaller than the agglomerate")
-        self._agg = agg
-        return agg
+        self._agg = build_crushing_agglomerate(self.config)
+        return self._agg
 
     def build_scene(self):
         """Scene with balls, bonds and platens at the start of the test; returns ``(scene, top, bottom)``."""
-        from rockfill.dem import LinearLaw, Material, Scene, disc, plane
-        from rockfill.dem.bonds import attach_bonds
-        from rockfill.dem.laws.jcfpm import JCFPMLaw
-
-        c = self.config
-        m, pl, r = c.material, c.platen, c.run
-        agg = self.build_agglomerate()
-        phi_c = m.friction_angle if m.residual_friction_angle is None else m.residual_friction_angle
-        # the residual angle is the friction of every contact that is not a bond (YADE:
-        # interactions created after the bonding step get residualFrictionAngle)
-        ball = Material(m.young, m.poisson, m.density, phi_c, name="ball")
-        platen = Material(pl.young, pl.poisson, m.density, pl.friction_angle, name="platen")
-        scene = Scene([ball, platen], LinearLaw(yade_wall=True), damping=r.damping, dt_safety=r.dt_safety,
-                      threads=r.threads)
-        pos = np.array(agg.positions)
-        rad = np.array(agg.radii)
-        scene.add_spheres(pos, rad, 0)
-        law = JCFPMLaw(m.tensile_strength, m.cohesion, m.friction_angle, phi_c,
-                       yade_tension_cutoff=(m.tension_cutoff == "yade"),
-                       sheared_keeps_peak=(m.sheared_bond_friction == "peak"))
-        attach_bonds(scene, law, pairs=agg.bonds)
-        ztop = float((pos[:, 2] + rad).max())
-        zbot = float((pos[:, 2] - rad).min())
-        ctr = np.array(agg.center, float)
-        v = (0.0, 0.0, -r.loading_rate)
-        if pl.shape == "disc":
-            rp = 0.5 * (c.agglomerate.carve_diameter or c.agglomerate.diameter)
-            bottom = scene.add_wall(disc((ctr[0], ctr[1], zbot), (0, 0, 1), rp, material=1, name="bottom"))
-            top = scene.add_wall(disc((ctr[0], ctr[1], ztop), (0, 0, -1), rp, material=1, velocity=v, name="top"))
-        else:
-            bottom = scene.add_wall(plane((ctr[0], ctr[1], zbot), (0, 0, 1), material=1, name="bottom"))
-            top = scene.add_wall(plane((ctr[0], ctr[1], ztop), (0, 0, -1), material=1, velocity=v, name="top"))
-        return scene, top, bottom
+        return build_crushing_scene(self.config, self.build_agglomerate())
 
     def n_steps(self, dt: float, seat: float = 0.0) -> int:
         """Steps until the platen travel reaches ``seat + max_strain × d`` (``seat`` [m]: travel at seating)."""

@@ -21,6 +21,8 @@ module             what it holds
 =================  ===================================================================
 """
 
+from types import ModuleType as _ModuleType
+
 from rockfill.lab.breakage_indices import (
     breakage_factor_nakata, breakage_index_lade, breakage_index_marsal, breakage_potential_hardin,
     fit_breakage_trend, relative_breakage_einav, relative_breakage_hardin, relative_breakage_xiao,
@@ -52,4 +54,5 @@ from rockfill.lab.weibull import (
     survival_probability_mean_rank,
 )
 
-__all__ = [n for n in dir() if not n.startswith("_")]
+# the functions and classes above, not the submodules their imports bind here
+__all__ = [n for n, v in dict(globals()).items() if not n.startswith("_") and not isinstance(v, _ModuleType)]
