@@ -86,7 +86,9 @@ def main(argv=None):
     print(f"{cfg.name}: {cfg.sample.n_balls} balls, {cfg.loading.precompression / 1e3:.0f} kPa -> "
           f"{cfg.loading.final_stress / 1e6:.2f} MPa in {cfg.levels().size} levels, criterion {b.criterion}, "
           f"density scaling {b.density_scaling} (target dt {b.target_dt or 'initial step'}), "
-          f"expansion every {b.expansion_every} of {b.expansion_steps} reduced steps", flush=True)
+          f"fragment expansion " + (f"over {b.expansion_time:.3g} s" if b.expansion_time else
+                                    f"over {b.expansion_steps} reduced steps") +
+          f" in {-(-b.expansion_steps // b.expansion_every)} radius updates", flush=True)
 
     def show(r):
         ph = "  ".join(f"{p[:4]} {int(r.get('steps_' + p, 0)):7d}/{r.get('wall_' + p, 0.0):5.1f}s" for p in PHASES)

@@ -95,3 +95,36 @@ def parse_overrides(items) -> dict:
         except (ValueError, SyntaxError):
             out[key.strip()] = value.strip()
     return out
+
+
+def config_changes(saved: dict, cfg: ConfigModel, *, ignore=()) -> list[str]:
+    """Dotted fields in which ``cfg`` differs from a config saved as JSON (a checkpoint's).
+
+    A field that the saved config lacks counts as unchanged where ``cfg`` holds its
+    default: a later version of rockfill added it, and the run that wrote the checkpoint
+    ran with that default. Fields listed in ``ignore`` (``"output"``, ``"run.max_strain"``),
+    and everything below them, are skipped.
+    """
+    import json
+
+    from pydantic import TypeAdapter
+
+    changes: list[str] = []
+
+    def walk(model: ConfigModel, old: dict, new: dict, prefix: str):
+        for name, field in type(model).model_fields.items():
+            path = prefix + name
+            if path in ignore:
+                continue
+            value = getattr(model, name)
+            if isinstance(value, ConfigModel) and isinstance(old.get(name), dict):
+                walk(value, old[name], new[name], path + ".")
+            elif name in old:
+                if old[name] != new[name]:
+                    changes.append(path)
+            elif field.is_required() or new[name] != TypeAdapter(field.annotation).dump_python(
+                    field.get_default(call_default_factory=True), mode="json"):
+                changes.append(path)
+
+    walk(cfg, saved, json.loads(cfg.model_dump_json()), "")
+    return changes

@@ -58,3 +58,33 @@ def test_parse_overrides_literals_strings_and_bad_items():
         "loading.final_stress": 8e6, "breakage.criterion": "q_oct", "breakage.density_scaling": False}
     with pytest.raises(InputError, match="section.field=value"):
         parse_overrides(["loading.final_stress"])
+
+
+def test_config_changes_names_fields_and_accepts_fields_added_later():
+    import json
+
+    from rockfill.config import config_changes
+
+    class Out(ConfigModel):
+        directory: str = "out"
+
+    class Loading(ConfigModel):
+        rate: float = 0.01
+        max_particles: int | None = None  # a field "added by a later version"
+
+    class Cfg(ConfigModel):
+        loading: Loading = Loading()
+        output: Out = Out()
+
+    cfg = Cfg(loading=Loading(rate=0.02), output=Out(directory="a"))
+    saved = json.loads(cfg.model_dump_json())
+    assert config_changes(saved, cfg) == []
+    # a checkpoint written before max_particles existed: the default is what it ran with
+    del saved["loading"]["max_particles"]
+    assert config_changes(saved, cfg) == []
+    newer = Cfg(loading=Loading(rate=0.02, max_particles=10), output=Out(directory="a"))
+    assert config_changes(saved, newer) == ["loading.max_particles"]
+    other = Cfg(loading=Loading(rate=0.03), output=Out(directory="b"))
+    assert config_changes(saved, other) == ["loading.rate", "output.directory"]
+    assert config_changes(saved, other, ignore=("output",)) == ["loading.rate"]
+    assert config_changes(saved, other, ignore=("output", "loading.rate")) == []

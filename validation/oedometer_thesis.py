@@ -3,6 +3,14 @@
     python validation/oedometer_thesis.py --quick        # minutes: d_n = 2.5 mm, 80 balls, to 4 MPa
     python validation/oedometer_thesis.py                # d_n = 2.5 mm, 600 balls, to 16 MPa
     python validation/oedometer_thesis.py --sizes --criteria   # + three sizes, + five criteria (hours)
+    python validation/oedometer_thesis.py --reuse dn2.5mm=/tmp/full --reuse dn2.5mm_nobreak=/tmp/nb
+                                         # checks of finished runs (folders written by
+                                         # OedometerResult.write: benchmark --out, studies)
+
+Runs are named ``dn2.5mm``, ``dn2.5mm_nobreak``, ``dn5mm``, ``dn5mm_nobreak``, ``dn10mm``,
+``dn10mm_nobreak`` and, with --criteria, ``q_cn``, ``q_oct``, ``sigma_fm``, ``sigma1``, ``p``;
+``--reuse NAME=DIR`` takes run NAME from the finished run in DIR instead of running it (its
+own config, whatever it was: the script prints it); the others are run.
 
 Checks (thesis numbers): NCL yield at σ_y/σ_0 in 0.1–0.3 (σ_0 = characteristic stress of
 Table V.2; yield at the maximum curvature of e against log σ_v, the plot of Fig. V.17b and of
@@ -12,8 +20,8 @@ end; the local slopes are printed); fractal N_cum ∝ d^(−D), D in 2.3–3.0 o
 part (Eq. V.19, Fig. V.13b: from the most numerous fragment class up to the smallest initial
 size, :func:`rockfill.lab.fractal.developed_size_range`; the fit over 0.1–0.8 d_n is printed
 too); yield order
-2.5 > 5 > 10 mm with no-breakage NCLs close (Fig. V.16); q_CN keeps more large particles than
-q_oct and σ_Fm (Fig. V.18). Prints one line per check (PASS / FAIL / NOT RUN) and writes the
+2.5 > 5 > 10 mm with no-breakage NCLs close (Fig. V.16); q_CN keeps more large particles (by mass, in the initial size range) than
+q_oct and σ_Fm (Fig. V.18a). Prints one line per check (PASS / FAIL / NOT RUN) and writes the
 tables and figures under --out.
 """
 
@@ -108,6 +116,35 @@ def nobreak_spread(curves, stresses):
     return worst
 
 
+def run_or_reuse(variants, base, *, out_dir, quick, reuse):
+    """``run_study`` for the variants not in ``reuse`` ({name: folder}); the others are read back."""
+    from rockfill.experiments.oedometer import read_result
+
+    res = {}
+    todo = {k: v for k, v in variants.items() if k not in reuse}
+    for k in variants:
+        if k in reuse:
+            res[k] = read_result(reuse[k])
+            c, b = res[k].curve, res[k].config.breakage
+            crit = b.criterion if b.enabled else "none"
+            print(f"reused {k} from {reuse[k]}: {res[k].config.name}, criterion {crit}, "
+                  f"expansion_time {b.expansion_time}, {int(c['n_particles'].iloc[-1])} particles at "
+                  f"{c['sigma_v'].iloc[-1] / 1e6:.2f} MPa")
+    if todo:
+        res.update(run_study(todo, base, out_dir=out_dir, quick=quick))
+    return {k: res[k] for k in variants}
+
+
+def parse_reuse(items) -> dict:
+    out = {}
+    for it in items:
+        name, sep, folder = it.partition("=")
+        if not sep or not name or not folder:
+            raise SystemExit(f"--reuse wants NAME=DIR, got {it!r}")
+        out[name] = Path(folder)
+    return out
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--quick", action="store_true")
@@ -119,22 +156,28 @@ def main(argv=None):
     ap.add_argument("--criteria-particles", type=int, default=2500,
                     help="--criteria: stop each criterion's run at this particle count (or at --final)")
     ap.add_argument("--out", default="validation_out/oedometer")
+    ap.add_argument("--reuse", action="append", default=[], metavar="NAME=DIR",
+                    help="take run NAME from the finished run in DIR (repeatable)")
     a = ap.parse_args(argv)
+    reuse = parse_reuse(a.reuse)
     out = Path(a.out)
     t0 = time.perf_counter()
     a.final = a.final or (QUICK["loading.final_stress"] if a.quick else 16e6)
     base = size_config(2.5)
-    res = run_study({"dn2.5mm": {"loading.final_stress": a.final},
-                     "dn2.5mm_nobreak": {"breakage.enabled": False, "loading.final_stress": a.final}},
-                    base, out_dir=out / "main", quick=a.quick)
+    res = run_or_reuse({"dn2.5mm": {"loading.final_stress": a.final},
+                        "dn2.5mm_nobreak": {"breakage.enabled": False, "loading.final_stress": a.final}},
+                       base, out_dir=out / "main", quick=a.quick, reuse=reuse)
     r = res["dn2.5mm"]
     c = r.curve
     print(f"d_n = 2.5 mm: {int(c['n_particles'].iloc[-1])} particles, {int(c['broken_total'].iloc[-1])} breakages, "
           f"{c['steps'].sum()} steps, {c['wall_time'].sum():.0f} s, final σ_v {c['sigma_v'].iloc[-1] / 1e6:.2f} MPa")
     main_checks = ncl_checks(r, 2.5)
     nb = res["dn2.5mm_nobreak"].curve
-    line("breakage lowers e at the last step", bool(c["e"].iloc[-1] < nb["e"].iloc[-1]),
-         f"e = {c['e'].iloc[-1]:.3f} vs {nb['e'].iloc[-1]:.3f} without breakage")
+    # at the last stress both runs reached (a reused no-breakage run may stop earlier)
+    s_end = min(float(c["sigma_v"].iloc[-1]), float(nb["sigma_v"].iloc[-1]))
+    e_b, e_nb = (float(np.interp(np.log(s_end), np.log(x["sigma_v"]), x["e"])) for x in (c, nb))
+    line("breakage lowers e at the last common stress", bool(e_b < e_nb),
+         f"e = {e_b:.3f} vs {e_nb:.3f} without breakage at {s_end / 1e6:.2f} MPa")
     if a.sizes:
         sy, nbc = [], []
         for dn in (2.5, 5.0, 10.0):
@@ -144,9 +187,9 @@ def main(argv=None):
                 fin = final_stress_for(dn, a.final)
                 # the same number of load steps up to the same σ_v/σ_0 in a quick run
                 inc = {"loading.increment": final_stress_for(dn, QUICK["loading.increment"])} if a.quick else {}
-                rs = run_study({f"dn{dn:g}mm": {"loading.final_stress": fin} | inc,
-                                f"dn{dn:g}mm_nobreak": {"breakage.enabled": False, "loading.final_stress": a.final}},
-                               size_config(dn), out_dir=out / "sizes", quick=a.quick)
+                nobreak = {"breakage.enabled": False, "loading.final_stress": a.final}
+                rs = run_or_reuse({f"dn{dn:g}mm": {"loading.final_stress": fin} | inc, f"dn{dn:g}mm_nobreak": nobreak},
+                                  size_config(dn), out_dir=out / "sizes", quick=a.quick, reuse=reuse)
                 nbd = rs[f"dn{dn:g}mm_nobreak"].curve
                 print(f"--- d_n = {dn:g} mm (to {fin / 1e6:.2f} MPa)")
                 checks = ncl_checks(rs[f"dn{dn:g}mm"], dn)
@@ -163,13 +206,32 @@ def main(argv=None):
         # as the thesis (Ch. V §5.1): each criterion's run ends once the sample holds many
         # particles over a wide range of sizes, at whatever stress that happens
         cap = {} if a.quick else {"loading.max_particles": a.criteria_particles}
-        rc = run_study({k: {"breakage.criterion": k, "loading.final_stress": a.final} | cap
-                        for k in ("q_cn", "q_oct", "sigma_fm", "sigma1", "p")}, base,
-                       out_dir=out / "criteria", quick=a.quick)
+        rc = run_or_reuse({k: {"breakage.criterion": k, "loading.final_stress": a.final} | cap
+                           for k in ("q_cn", "q_oct", "sigma_fm", "sigma1", "p")}, base,
+                          out_dir=out / "criteria", quick=a.quick, reuse=reuse)
         big = {k: int((v.diameters >= 0.5 * 2.5e-3).sum()) for k, v in rc.items()}
-        line("q_CN keeps more large particles (d ≥ d_n/2) than q_oct and σ_Fm",
-             big["q_cn"] > big["q_oct"] and big["q_cn"] > big["sigma_fm"], big)
         top = float(TABLE_V2[2.5].grading[0])
+        # "large particles" as Fig. V.18a shows them: the mass still in the initial size
+        # range (d at or above the smallest initial size). A count of d >= d_n/2 mixes in
+        # first- to third-generation fragments (0.79, 0.63, 0.50 d_n) and ranks the
+        # criteria the other way round.
+        kept = {k: float((v.diameters[v.diameters >= top] ** 3).sum() / (v.diameters ** 3).sum())
+                for k, v in rc.items()}
+        print("criterion  particles  σ_v end [MPa]  breakages  d >= d_n/2  mass d >= d_init,min  "
+              "D (right-hand part)  over [mm]")
+        for k, v in rc.items():
+            d, cc = v.diameters, v.curve
+            try:
+                rng = developed_size_range(d, top=top)
+                f = fractal_dimension_count(d, d_range=rng)
+                fd = f"{f.D:5.2f} (r² {f.r2:.3f})      {rng[0] * 1e3:.2f}–{rng[1] * 1e3:.2f}"
+            except Exception as exc:  # no developed range (too little crushing)
+                fd = f"{type(exc).__name__}"
+            s_end, n_broken = cc["sigma_v"].iloc[-1] / 1e6, int(cc["broken_total"].iloc[-1])
+            print(f"{k:9s}  {d.size:9d}  {s_end:13.2f}  {n_broken:9d}  {big[k]:10d}  {kept[k]:19.1%}  {fd}")
+        line("q_CN keeps more large particles (mass at d ≥ smallest initial size) than q_oct and σ_Fm",
+             kept["q_cn"] > kept["q_oct"] and kept["q_cn"] > kept["sigma_fm"],
+             ", ".join(f"{k} {v:.1%}" for k, v in kept.items()))
         for k in ("sigma1", "p"):
             d = rc[k].diameters
             f = fractal_dimension_count(d, d_range=developed_size_range(d, top=top))

@@ -18,8 +18,10 @@ Choices where the thesis gives no number (all in :class:`BreakageSettings`):
 * fragments start at radius ``R/2`` at ``c ± R/2 n`` (touching each other and the parent's
   surface), ``n`` the minor principal direction, and grow linearly in radius to
   ``R·2^(−1/3)`` over ``expansion_steps`` = 100 reduced steps (10 normal steps of time),
-  the radius updated every ``expansion_every`` steps (1 here; the oedometer uses 10);
-  they take the parent's velocity plus ``ω × offset``, and new strengths for their size;
+  the radius updated every ``expansion_every`` steps (1 here; the oedometer uses 10), or
+  over a physical ``expansion_time`` in the same number of radius updates whatever the
+  step (the oedometer's default); they take the parent's velocity plus ``ω × offset``, and
+  new strengths for their size;
 * the unbalanced force ratio is YADE's ``unbalancedForce()``: mean resultant contact force on
   the spheres over the mean contact force; the dynamic state ends below 0.05;
 * walls (platens, cylinder) count in each sphere's stress and CN: a sphere pressed by a
@@ -76,9 +78,13 @@ class BreakageSettings:
         times cheaper; the radii then follow the same linear schedule sampled every 10 steps.
     expansion_time : float, optional
         Duration of the expansion [s]; when given, the fragments grow over
-        ``ceil(expansion_time / reduced step)`` steps instead of ``expansion_steps``, so they
+        ``round(expansion_time / reduced step)`` steps instead of ``expansion_steps``, so they
         grow at the same rate whatever the time step (with a step set by the smallest
         fragment, 100 steps are a shorter and more violent expansion as fragments shrink).
+        The number of radius updates stays ``ceil(expansion_steps / expansion_every)`` (10
+        for 100 and 10): each update is then ``ceil(n / updates)`` of the ``n`` reduced steps
+        apart, so the fragments grow by the same jumps at the same instants of physical time
+        whatever the step; only the integration of the motion between jumps is finer.
     initial_fraction : float
         Fragment radius at insertion over the parent radius (0.5).
     expansion_law : {"radius", "volume"}
@@ -164,7 +170,8 @@ class ParticleStressState:
 @dataclass
 class _Expansion:
     ids: np.ndarray          # fragment ids, (k,)
-    radii: np.ndarray        # (expansion_steps, k) schedule
+    radii: np.ndarray        # (n_steps, k) schedule, one row per reduced step
+    every: int = 1           # reduced steps between two radius updates
     done: int = 0
 
 
@@ -370,21 +377,42 @@ class BreakageProcessor:
         ids = s.add_spheres(centers, r0, mat, vel=vel, angvel=angvel, mass=self._masses(r0, mat), strength=q_new)
         self._grow_generation()
         self.generation[ids] = gen_new
-        n_steps = st.expansion_steps
-        if st.expansion_time is not None:
-            dt = self.dt_normal if st.density_scaling else s.dt_safety * s.critical_timestep()
-            n_steps = max(1, math.ceil(st.expansion_time / (dt * st.dynamic_dt_factor) - 1e-9))
-        self.expansions.append(_Expansion(ids, expansion_radii(r0, r1, n_steps, st.expansion_law)))
+        n_steps, every = self.expansion_schedule()
+        self.expansions.append(_Expansion(ids, expansion_radii(r0, r1, n_steps, st.expansion_law), every))
         self.total_broken += int(k)
         return int(k)
 
-    def _expand_one_step(self, every: int = 1) -> int:
-        """Grow the expanding fragments to the radius ``every`` steps on; returns the steps to run."""
+    def expansion_schedule(self) -> tuple[int, int]:
+        """Reduced steps of a fragment expansion started now, and steps between radius updates.
+
+        ``(expansion_steps, expansion_every)``; with ``expansion_time``, the steps that span
+        that time at the reduced step (the normal step × ``dynamic_dt_factor``, the smallest
+        sphere's without density scaling) and the spacing that keeps the update count.
+        """
+        st = self.settings
+        if st.expansion_time is None:
+            return int(st.expansion_steps), int(st.expansion_every)
+        s = self.scene
+        dt = self.dt_normal if st.density_scaling else s.dt_safety * s.critical_timestep()
+        # round, not ceil: a duration given to 3 digits must not add a step to the reference schedule
+        n_steps = max(1, int(round(st.expansion_time / (dt * st.dynamic_dt_factor))))
+        updates = min(n_steps, math.ceil(st.expansion_steps / st.expansion_every))
+        return n_steps, math.ceil(n_steps / updates)
+
+    def _expand_one_step(self, every: int | None = None) -> int:
+        """Grow the expanding fragments to their radius one update on; returns the steps to run.
+
+        An update spans ``every`` reduced steps, or each expansion's own spacing
+        (:meth:`expansion_schedule`) when ``every`` is None; the shortest one is run.
+        """
+        if not self.expansions:
+            return 0
+        step = min(every or e.every for e in self.expansions)
         done = []
-        n_run = every
+        n_run = step
         for e in self.expansions:
             rows = self._rows(e.ids)
-            k = min(e.done + every, e.radii.shape[0])
+            k = min(e.done + step, e.radii.shape[0])
             r = e.radii[k - 1]
             resize_spheres(self.scene, rows, r, mass=self._masses(r, self.scene.particles.material[rows]))
             n_run = min(n_run, k - e.done)
@@ -451,7 +479,7 @@ class BreakageProcessor:
                 self._set_dt(st.dynamic_dt_factor)
                 w0, k0 = _time.perf_counter(), s.step_count
                 while self.expansions:
-                    s.run(self._expand_one_step(st.expansion_every))
+                    s.run(self._expand_one_step())
                 self._set_dt(st.dynamic_dt_factor)
                 w1, k1 = _time.perf_counter(), s.step_count
                 rep.wall_expansion += w1 - w0

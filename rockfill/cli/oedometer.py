@@ -31,7 +31,7 @@ def run(config: Annotated[Path, typer.Argument(help="TOML config (sections sampl
         deposit_cache: Annotated[Path | None, typer.Option(help="folder of cached pre-compressed samples "
                                                                 "(reused by runs with the same sample)")] = None
         ) -> int:
-    """Run one oedometer test; writes curve/gradation/cn/particle_stress/events CSV, summary.json, VTK frames."""
+    """Run one oedometer test; writes curve/gradation/cn/particle_stress/events/diameters CSV, summary.json, VTK."""
     from rockfill.config import load_config, with_overrides
     from rockfill.experiments.oedometer import OedometerConfig, OedometerTest
     from rockfill.experiments.oedometer_studies import QUICK

@@ -28,7 +28,7 @@ from rockfill.breakage.processor import BreakageProcessor, BreakageSettings, com
     unbalanced_force_ratio
 from rockfill.breakage.replacement import comminution_limit
 from rockfill.breakage.strength import TABLE_V2, WEIBULL_MODULUS, WeibullStrength, m_t_from_friction
-from rockfill.config import ConfigModel
+from rockfill.config import ConfigModel, config_changes
 from rockfill.dem import HertzMindlinLaw, Material, Scene, Servo, cylinder, disc, load_checkpoint, save_checkpoint
 from rockfill.dem.measure import void_ratio_cylinder
 from rockfill.dem.resize import set_material
@@ -142,8 +142,12 @@ class BreakageConfig(ConfigModel):
     ``expansion_every``: reduced steps between radius updates of expanding fragments (10:
     ten growth increments over the 100 reduced steps; each update rebuilds the contact
     lists, which costs about 15 steps on 600 spheres). ``expansion_time`` [s]: grow
-    fragments over this time instead of ``expansion_steps`` reduced steps (unset: the
-    thesis's step count; 5e-6 s is 100 reduced steps of the d_n = 2.5 mm sample).
+    fragments over this time instead of ``expansion_steps`` reduced steps, in the same
+    ``expansion_steps / expansion_every`` radius updates whatever the step (unset: the
+    thesis's step count, whose duration shrinks with the step of an unscaled run). The
+    shipped configs set it by :meth:`OedometerConfig.reference_expansion_time`: the duration
+    of ``expansion_steps`` reduced steps at the initial sample's step (4.97e-6 s for
+    d_n = 2.5 mm, ∝ d_n).
     """
 
     enabled: bool = True
@@ -203,6 +207,17 @@ class OedometerConfig(ConfigModel):
         if self.loading.max_wall_speed is not None:
             return self.loading.max_wall_speed
         return 0.005 * self.sample.nominal_diameter / 2.5e-3
+
+    def reference_expansion_time(self) -> float:
+        """Duration of ``expansion_steps`` reduced steps at the initial sample's step [s].
+
+        ``expansion_steps · dynamic_dt_factor · dt_safety · (d_min/2) sqrt(ρ/E)``, ``d_min``
+        the smallest size of the grading (Table V.2): the P-wave step of the smallest initial
+        ball, so it scales with d_n (the rule of the shipped configs' ``expansion_time``).
+        """
+        b, m = self.breakage, self.material
+        d_min = self.sample.grading()[0]
+        return b.expansion_steps * b.dynamic_dt_factor * m.dt_safety * 0.5 * d_min * math.sqrt(m.density / m.young)
 
     def strength_law(self) -> WeibullStrength:
         if self.breakage.q_s is not None:
@@ -275,12 +290,16 @@ class OedometerResult:
         return ax
 
     def write(self, directory) -> list[Path]:
-        """CSV tables and a JSON summary into ``directory``."""
+        """CSV tables, the final diameters and a JSON summary into ``directory`` (see :func:`read_result`)."""
+        from rockfill.atomic import atomic_write_text
         from rockfill.report.output import write_csv, write_json
 
         d = Path(directory)
         d.mkdir(parents=True, exist_ok=True)
         out = [write_csv(d / f"{k}.csv", getattr(self, k)) for k in ("curve", "gradation", "cn", "particle_stress")]
+        # full precision: the fractal fits and size counts of a finished run are redone from it
+        out.append(atomic_write_text(d / "diameters.csv", pd.DataFrame(dict(diameter=self.diameters)).to_csv(
+            index=False, float_format="%.17g")))
         if self.events:
             from rockfill.breakage.processor import events_table
 
@@ -559,8 +578,11 @@ class OedometerTest:
             if ck is None or not (ck / "state.json").exists():
                 raise InputError("no checkpoint to resume from", source=str(ck), field="checkpoint")
             meta = json.loads((ck / "state.json").read_text())
-            if meta["config"] != json.loads(c.model_dump_json()):
-                raise InputError("checkpoint was written by another config", source=str(ck / "state.json"))
+            # where and how often files are written is not part of the run
+            changed = config_changes(meta["config"], c, ignore=("output",))
+            if changed:
+                raise InputError(f"checkpoint was written by another config (differs in {', '.join(changed)})",
+                                 source=str(ck / "state.json"), field=changed[0])
             self.scene = load_checkpoint(ck / "scene.npz")
             self._rc, self._area, self._top, self._h0 = meta["rc"], meta["area"], meta["top"], meta["h0"]
             self._sieves, self._edges = np.array(meta["sieves"]), np.array(meta["edges"])
@@ -644,6 +666,36 @@ class OedometerTest:
         return OedometerResult(rec, curve, pd.DataFrame(rows["gradation"]), pd.DataFrame(rows["cn"]),
                                pd.DataFrame(rows["particle_stress"]), 2.0 * self.scene.particles.radius.copy(),
                                self.config, list(self.processor.events) if self.processor else [])
+
+
+def read_result(directory) -> OedometerResult:
+    """An :class:`OedometerResult` from the folder :meth:`OedometerResult.write` filled.
+
+    The final diameters come from ``diameters.csv``, or for runs written before it existed
+    from the checkpoint's ``scene.npz`` (``checkpoint/`` beside the tables, as the studies
+    and the benchmark write it). The event log is not read back (``events`` is empty).
+    """
+    d = Path(directory)
+    need = [d / f"{k}.csv" for k in ("curve", "gradation", "cn", "particle_stress")] + [d / "summary.json"]
+    for f in need:
+        if not f.exists():
+            raise InputError("not a finished oedometer run", source=str(d), field=f.name, value="missing")
+    cfg = OedometerConfig.model_validate(json.loads((d / "summary.json").read_text())["config"])
+    tab = {f.stem: pd.read_csv(f, comment="#") for f in need[:4]}
+    if (d / "diameters.csv").exists():
+        diam = pd.read_csv(d / "diameters.csv")["diameter"].to_numpy()
+    elif (d / "checkpoint" / "scene.npz").exists():
+        with np.load(d / "checkpoint" / "scene.npz") as z:
+            diam = 2.0 * z["p_radius"]
+    else:
+        raise InputError("no final diameters", source=str(d), field="diameters.csv", value="missing",
+                         allowed="diameters.csv or checkpoint/scene.npz")
+    c = tab["curve"]
+    rec = CompressionRecord(cfg.name, c["sigma_v"].to_numpy(), c["e"].to_numpy(), c["eps_v"].to_numpy(),
+                            origin="simulation", meta=dict(nominal_diameter=cfg.sample.nominal_diameter,
+                                                           criterion=cfg.breakage.criterion if cfg.breakage.enabled
+                                                           else "none"))
+    return OedometerResult(rec, c, tab["gradation"], tab["cn"], tab["particle_stress"], np.asarray(diam, float), cfg)
 
 
 def run_oedometer(config: OedometerConfig, **kwargs) -> OedometerResult:

@@ -7,7 +7,8 @@ results are written as CSV tables and thesis-style figures:
 * :func:`size_study` — d_n = 2.5, 5, 10 mm with and without breakage (Fig. V.16);
 * :func:`parametric_study` — q_s, M_s, M_t of Table V.4 (Figs. V.9–V.11);
 * :func:`criteria_study` — q_CN, q_oct, σ_Fm, σ_1, p (Figs. V.17–V.21);
-* :func:`compare_runs` — two runs of one sample (density scaling on and off).
+* :func:`compare_runs` — two runs of one sample (density scaling on and off);
+* :func:`average_runs` — the seed average of runs of one setup (for :func:`compare_runs`).
 
 ``quick=True`` shrinks every run (:data:`QUICK`): fewer balls, lower final stress, faster
 platen and deposition; meant for smoke runs, not for the thesis's numbers.
@@ -180,6 +181,56 @@ def compare_runs(a: OedometerResult, b: OedometerResult, *, sizes, min_passing: 
     sizes = np.asarray(sizes, float)
     return RunComparison(n, np.abs(ea - eb) / eb, cb["sigma_v"].to_numpy()[:n], sizes, passing_at(a, last_a, sizes),
                          passing_at(b, last_b, sizes), float(min_passing))
+
+
+@dataclass(frozen=True)
+class AveragedRun:
+    """Seed average of oedometer runs of one setup (see :func:`average_runs`).
+
+    Attributes
+    ----------
+    curve : DataFrame
+        ``level, target, sigma_v, e`` (means over the runs) and ``e_std`` (their standard
+        deviation, ddof = 1) at every level all runs reached.
+    gradation : DataFrame
+        ``level, size, passing_mass, passing_mass_std`` [%] on the sieves of the first run.
+    n_runs : int
+    """
+
+    curve: pd.DataFrame
+    gradation: pd.DataFrame
+    n_runs: int
+
+
+def average_runs(results) -> AveragedRun:
+    """Level-by-level mean of e(σ_v) and of the gradation by mass over runs (seeds).
+
+    Runs of different seeds have their own sieves (set by their own d50 and d_max), so
+    every run's passing is interpolated in log d onto the sieves of the first run. The
+    result is a run for :func:`compare_runs` (it reads ``curve`` and ``gradation`` only).
+    """
+    results = list(results)
+    if len(results) < 1:
+        raise InputError("no runs to average", field="results", value=0)
+    n = min(len(r.curve) for r in results)
+    c0 = results[0].curve.iloc[:n]
+    for r in results[1:]:
+        if not np.allclose(r.curve["target"].to_numpy()[:n], c0["target"].to_numpy()):
+            raise InputError("runs were loaded to different stress levels", field="target")
+    e = np.array([r.curve["e"].to_numpy()[:n] for r in results])
+    sig = np.array([r.curve["sigma_v"].to_numpy()[:n] for r in results])
+    ddof = 1 if len(results) > 1 else 0
+    curve = pd.DataFrame(dict(level=c0["level"].to_numpy(), target=c0["target"].to_numpy(), sigma_v=sig.mean(0),
+                              e=e.mean(0), e_std=e.std(0, ddof=ddof)))
+    g0 = results[0].gradation
+    rows = []
+    for k, lv in enumerate(c0["level"].to_numpy()):
+        sizes = g0.loc[g0["level"] == lv, "size"].to_numpy()
+        # a run's k-th record is its k-th level: levels are the same targets in every run
+        pas = np.array([passing_at(r, int(r.curve["level"].iloc[k]), sizes) for r in results])
+        rows.append(pd.DataFrame(dict(level=lv, size=sizes, passing_mass=pas.mean(0),
+                                      passing_mass_std=pas.std(0, ddof=ddof))))
+    return AveragedRun(curve, pd.concat(rows, ignore_index=True), len(results))
 
 
 def plot_study(results: dict, out: Path) -> list[Path]:

@@ -56,7 +56,7 @@ import numpy as np
 import pandas as pd
 
 from rockfill.atomic import atomic_savez
-from rockfill.config import validate_config
+from rockfill.config import config_changes, validate_config
 from rockfill.errors import InputError
 # re-exported: the config and result were defined here before the split
 from rockfill.experiments.crushing_config import (
@@ -89,10 +89,12 @@ def _check_continuation(stored_json: str, config, source) -> None:
     """
     import json
 
-    old, new = json.loads(stored_json), json.loads(config.model_dump_json())
-    s_old, s_new = old["run"].pop("max_strain"), new["run"].pop("max_strain")
-    if old != new:
-        raise InputError("checkpoint was written by a different config", source=str(source), field="config")
+    old = json.loads(stored_json)
+    changed = config_changes(old, config, ignore=("run.max_strain",))
+    if changed:
+        raise InputError(f"checkpoint was written by a different config (differs in {', '.join(changed)})",
+                         source=str(source), field=changed[0])
+    s_old, s_new = old["run"]["max_strain"], config.run.max_strain
     if s_new < s_old:
         raise InputError("a resumed run cannot stop before the checkpointed one", source=str(source),
                          field="run.max_strain", value=s_new, allowed=f">= {s_old:g}")

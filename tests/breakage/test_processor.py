@@ -219,3 +219,31 @@ def test_expansion_time_sets_the_number_of_reduced_steps():
     assert proc.expansions[0].radii.shape[0] == 25
     with pytest.raises(InputError):
         BreakageSettings(expansion_time=0.0)
+
+
+def test_time_defined_expansion_grows_by_the_same_jumps_at_the_same_times_whatever_the_step():
+    # 10 updates of the reference schedule (100 steps, every 10): at a 15x shorter step the
+    # fragments take 15x more steps but reach each radius at the same physical time
+    seen = {}
+    for dt in (1e-8, 1e-8 / 15):
+        s = squeezed_sphere()
+        s.particles.fixed[:] = 0
+        st = BreakageSettings(expansion_steps=100, expansion_every=10, expansion_time=100 * 0.1 * 1e-8,
+                              density_scaling=True)
+        proc = BreakageProcessor(s, WeibullStrength(1.0, 2 * R), st, dt_target=dt, rng=1)
+        proc.break_rows(*proc.detect())
+        assert proc.expansion_schedule() == ((100, 10) if dt == 1e-8 else (1500, 150))
+        t, r = [], []
+        while proc.expansions:
+            n = proc._expand_one_step()
+            r.append(s.particles.radius[0])
+            t.append(n * 0.1 * dt)
+        seen[dt] = np.cumsum(t), np.array(r)
+    (ta, ra), (tb, rb) = seen.values()
+    assert ta.size == tb.size == 10
+    assert np.allclose(ta, tb, rtol=1e-12) and np.allclose(ra, rb, rtol=1e-12)
+    assert rb[-1] == pytest.approx(R * FRAGMENT_RATIO, rel=1e-15)
+    # an expansion shorter than the update count updates every step
+    st = BreakageSettings(expansion_time=5 * 0.1 * 1e-8, density_scaling=True)
+    proc = BreakageProcessor(squeezed_sphere(), WeibullStrength(1.0, 2 * R), st, dt_target=1e-8, rng=1)
+    assert proc.expansion_schedule() == (5, 1)

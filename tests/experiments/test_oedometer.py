@@ -125,6 +125,23 @@ def test_config_validated_from_toml(tmp_path):
         load_config(OedometerConfig, p)
 
 
+@pytest.mark.parametrize("dn", ["2.5", "5", "10"])
+def test_shipped_configs_expand_fragments_over_the_reference_time(dn):
+    from pathlib import Path
+
+    import rockfill
+
+    cfg = load_config(OedometerConfig, Path(rockfill.__file__).parent / "data" / "configs" / f"oedometer_dn{dn}.toml")
+    b = cfg.breakage
+    ref = cfg.reference_expansion_time()
+    # 100 reduced steps of 0.1 x 0.3 x R_min sqrt(rho/E), R_min = 1.1 mm for 2.5 mm: 4.975e-6 s, ∝ d_min
+    assert ref == pytest.approx(100 * 0.1 * 0.3 * 0.5 * cfg.sample.grading()[0] * math.sqrt(2500 / 1.1e9), rel=1e-12)
+    assert b.expansion_time is not None and 0.99 * ref <= b.expansion_time <= ref
+    assert b.expansion_steps == 100 and b.expansion_every == 10 and b.density_scaling
+    if dn == "2.5":
+        assert ref == pytest.approx(4.975e-6, rel=1e-3)
+
+
 def test_compare_runs_measures_e_and_gradation_differences(straight):
     import dataclasses
 
@@ -148,6 +165,60 @@ def test_compare_runs_measures_e_and_gradation_differences(straight):
     with pytest.raises(InputError):
         compare_runs(res, dataclasses.replace(res, curve=res.curve.assign(target=res.curve["target"] * 2)),
                      sizes=sizes)
+
+
+def test_average_runs_means_e_and_passing_over_seeds(straight):
+    import dataclasses
+
+    from rockfill.experiments.oedometer_studies import average_runs, compare_runs
+
+    res, _ = straight
+    c = res.curve.copy()
+    c["e"] *= 1.2
+    g = res.gradation.copy()
+    # the other seed's sieves are 1 % coarser, with passing 2 points more at each of them:
+    # on the first run's sieves it passes what the first passes there, + 2 points, up to interpolation
+    g["size"] *= 1.01
+    g["passing_mass"] = g["passing_mass"] + 2.0
+    other = dataclasses.replace(res, curve=c, gradation=g)
+    av = average_runs([res, other])
+    assert av.n_runs == 2 and len(av.curve) == len(res.curve)
+    assert np.allclose(av.curve["e"], 1.1 * res.curve["e"], rtol=1e-14)
+    assert np.allclose(av.curve["e_std"], 0.2 * res.curve["e"] / math.sqrt(2), rtol=1e-12)
+    last = int(res.curve["level"].iloc[-1])
+    g0 = res.gradation[res.gradation["level"] == last]
+    ga = av.gradation[av.gradation["level"] == last]
+    assert np.array_equal(ga["size"].to_numpy(), g0["size"].to_numpy())
+    shifted = np.interp(np.log(g0["size"]), np.log(g0["size"] * 1.01), g0["passing_mass"]) + 2.0
+    assert np.allclose(ga["passing_mass"], 0.5 * (g0["passing_mass"].to_numpy() + shifted), atol=1e-12)
+    # a seed average compares as a run; with itself there is no difference
+    sizes = np.array([1.5e-3, 2.0e-3, 2.5e-3])
+    same = compare_runs(av, av, sizes=sizes)
+    assert same.e_max_rel == 0.0 and same.passing_max_abs == 0.0
+    assert compare_runs(av, average_runs([res]), sizes=sizes).e_max_rel == pytest.approx(0.1, rel=1e-12)
+    with pytest.raises(InputError):
+        average_runs([res, dataclasses.replace(res, curve=res.curve.assign(target=res.curve["target"] * 2))])
+    with pytest.raises(InputError):
+        average_runs([])
+
+
+def test_written_run_reads_back(straight, tmp_path):
+    from rockfill.experiments.oedometer import read_result
+
+    res, d = straight
+    res.write(tmp_path)
+    back = read_result(tmp_path)
+    assert back.config == res.config
+    assert np.array_equal(back.diameters, res.diameters)  # full precision
+    assert np.allclose(back.record.void_ratio, res.record.void_ratio, rtol=1e-5)
+    assert len(back.gradation) == len(res.gradation) and len(back.particle_stress) == len(res.particle_stress)
+    # a run written before diameters.csv existed: the checkpoint's radii
+    (tmp_path / "diameters.csv").unlink()
+    shutil.copytree(d / "ck", tmp_path / "checkpoint")
+    assert np.array_equal(read_result(tmp_path).diameters, res.diameters)
+    (tmp_path / "curve.csv").unlink()
+    with pytest.raises(InputError, match="curve.csv"):
+        read_result(tmp_path)
 
 
 def test_stops_once_the_particle_count_is_reached(straight, deposit):
