@@ -29,16 +29,22 @@ def run(config: Annotated[Path, typer.Argument(help="TOML config (sections sampl
         resume: Annotated[bool, typer.Option(help="continue from the checkpoint in OUT/checkpoint")] = False,
         quick: Annotated[bool, typer.Option(help="shrink the run (fewer balls, 4 MPa)")] = False,
         deposit_cache: Annotated[Path | None, typer.Option(help="folder of cached pre-compressed samples "
-                                                                "(reused by runs with the same sample)")] = None
+                                                                "(reused by runs with the same sample)")] = None,
+        set_: Annotated[list[str] | None, typer.Option(
+            "--set", help="override a config field, section.field=value (repeatable); with --resume only "
+                          "loading.final_stress, loading.max_particles and output.* may differ from the "
+                          "checkpoint's (a run carried on)")] = None,
         ) -> int:
     """Run one oedometer test; writes curve/gradation/cn/particle_stress/events/diameters CSV, summary.json, VTK."""
-    from rockfill.config import load_config, with_overrides
+    from rockfill.config import load_config, parse_overrides, with_overrides
     from rockfill.experiments.oedometer import OedometerConfig, OedometerTest
     from rockfill.experiments.oedometer_studies import QUICK
 
     cfg = load_config(OedometerConfig, config)
     if quick:
         cfg = with_overrides(cfg, QUICK)
+    if set_:
+        cfg = with_overrides(cfg, parse_overrides(set_))
     if out is not None:
         cfg = with_overrides(cfg, {"output.directory": str(out)})
     d = Path(cfg.output.directory)

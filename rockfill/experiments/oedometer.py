@@ -578,8 +578,12 @@ class OedometerTest:
             if ck is None or not (ck / "state.json").exists():
                 raise InputError("no checkpoint to resume from", source=str(ck), field="checkpoint")
             meta = json.loads((ck / "state.json").read_text())
-            # where and how often files are written is not part of the run
-            changed = config_changes(meta["config"], c, ignore=("output",))
+            # where and how often files are written is not part of the run, and the final
+            # stress and particle cap only decide where it stops: levels are multiples of
+            # the increment, so a run carried on to a higher stress or a larger cap is the
+            # uninterrupted one
+            changed = config_changes(meta["config"], c,
+                                     ignore=("output", "loading.final_stress", "loading.max_particles"))
             if changed:
                 raise InputError(f"checkpoint was written by another config (differs in {', '.join(changed)})",
                                  source=str(ck / "state.json"), field=changed[0])

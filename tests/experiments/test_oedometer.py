@@ -87,6 +87,21 @@ def test_resume_is_exact(straight):
     assert ev["parent_diameter"].min() > 0 and (ev["cn"] >= 2).all()
 
 
+def test_a_finished_run_carried_on_to_a_higher_stress_is_the_straight_run(straight, deposit, tmp_path):
+    res, _ = straight
+    short = tiny()
+    short = short.model_copy(update={"loading": short.loading.model_copy(update={"final_stress": 1.5e6})})
+    first = OedometerTest(short).run(checkpoint=tmp_path / "ck", deposit_cache=deposit)
+    assert len(first.curve) == 2
+    carried = OedometerTest(tiny()).run(checkpoint=tmp_path / "ck", resume=True)
+    cols = ["sigma_v", "e", "n_particles", "broken_total", "height", "steps"]
+    assert np.array_equal(carried.curve[cols].to_numpy(), res.curve[cols].to_numpy())
+    # anything else changed is refused, naming the field
+    other = tiny(q_s=9e6)
+    with pytest.raises(InputError, match="breakage.q_s"):
+        OedometerTest(other).run(checkpoint=tmp_path / "ck", resume=True)
+
+
 def test_cached_deposition_is_the_same_sample(straight, deposit):
     res, _ = straight
     assert len(list(deposit.glob("deposit_*.npz"))) == 1
