@@ -28,12 +28,28 @@ _U2 = np.uint64(2)
 _U3 = np.uint64(3)
 
 
+#: bonds per chunk of :func:`_bond_range`: its scratch rows (38 x 64 doubles, 19 KB) stay in L1
+BOND_CHUNK = 64
+#: rows of the gathered sphere and bond data, and of the kinematics, per chunk
+_NG = 28
+_NK = 10
+
+
 @inline
 def _bond_range(law, lo, hi, pos, vel, angvel, radius, bi, bj, state, fresh, stiff, tanphi, init_delta, normal, fs,
-                fn_a, force, cpoint, delta_a, bstep, bmode, bpos, btime, clock, scatter, out_f, out_t, gone):
+                fn_a, force, cpoint, delta_a, bstep, bmode, bpos, btime, clock, scatter, out_f, out_t, gone, scr):
     """Bonds ``lo .. hi-1`` for one step (flat arrays); counts the bonds erased in ``gone[slot]``.
 
-    The loop is inside the helper, so the arrays are handed over once per range: a
+    Three passes per chunk of :data:`BOND_CHUNK` bonds: (1) gather the two balls' data and
+    the bond's history into contiguous rows of ``scr`` (flat, ``(_NG + _NK) * BOND_CHUNK``);
+    (2) the ScGeom kinematics, elementwise on those rows, straight-line code that LLVM
+    turns into SIMD (4 bonds per instruction); (3) the law, the stores and the scatter,
+    bond by bond in order. The same operations per bond as one pass (the ``fresh`` branch
+    is a select), so results are bit-identical to it; 33.5 -> 30.6 ns per bond on the
+    Table IV.3 agglomerate (one thread). Rows of 64 doubles: with 256 the rows were 2 KB
+    apart and the 38 rows thrashed two L1 sets (3x slower).
+
+    The loops are inside the helper, so the arrays are handed over once per range: a
     per-bond call of an inlined helper with ~25 array arguments pays reference counting
     at every bond in a serial kernel (5x slower, measured on the pair loop).
     ``stiff = (kn, ks, fn_max, fs_max)``, ``clock = (step, time, dt, slot)``: read-only tuples,
@@ -44,100 +60,164 @@ def _bond_range(law, lo, hi, pos, vel, angvel, radius, bi, bj, state, fresh, sti
     """
     kn, ks, fn_max, fs_max = stiff
     step, time, dt, slot = clock
+    W = _U(BOND_CHUNK)
+    g = scr  # gathered rows 0 .. _NG-1, kinematics rows _NG .. _NG+_NK-1
+    K0 = _U(_NG) * W
     # the count goes to an array: a scalar counter in the inlined loop trips numba's
     # reduction analysis of the enclosing prange
-    for cc in range(lo, hi):
-        c = _U(cc)
-        st = state[c]
-        if st == GONE:
-            continue
-        bi_ = _U(bi[c])
-        bj_ = _U(bj[c])
-        i = _U3 * bi_
-        j = _U3 * bj_
-        c3 = _U3 * c
-        pix = pos[i]
-        piy = pos[i + _U1]
-        piz = pos[i + _U2]
-        dx = pos[j] - pix
-        dy = pos[j + _U1] - piy
-        dz = pos[j + _U2] - piz
-        ri = radius[bi_]
-        rj = radius[bj_]
-        rs = ri + rj
-        dist = math.sqrt(dx * dx + dy * dy + dz * dz)
-        delta = rs - dist
-        inv = 1.0 / dist
-        nx = dx * inv
-        ny = dy * inv
-        nz = dz * inv
-        if fresh[c]:
-            # YADE isFresh: the bond is stress free at the distance of its first step
-            init_delta[c] = delta
-            fresh[c] = 0
-            fx0 = 0.0
-            fy0 = 0.0
-            fz0 = 0.0
-        else:
-            ox = normal[c3]
-            oy = normal[c3 + _U1]
-            oz = normal[c3 + _U2]
-            spin = 0.5 * dt * (ox * (angvel[i] + angvel[j]) + oy * (angvel[i + _U1] + angvel[j + _U1])
-                               + oz * (angvel[i + _U2] + angvel[j + _U2]))
-            fx0, fy0, fz0 = rotate_shear(fs[c3], fs[c3 + _U1], fs[c3 + _U2], ox, oy, oz, nx, ny, nz, spin)
-        alpha = rs * inv
-        wx = rj * angvel[j] + ri * angvel[i]
-        wy = rj * angvel[j + _U1] + ri * angvel[i + _U1]
-        wz = rj * angvel[j + _U2] + ri * angvel[i + _U2]
-        vrx = alpha * (vel[j] - vel[i]) - (wy * nz - wz * ny)
-        vry = alpha * (vel[j + _U1] - vel[i + _U1]) - (wz * nx - wx * nz)
-        vrz = alpha * (vel[j + _U2] - vel[i + _U2]) - (wx * ny - wy * nx)
-        vn = vrx * nx + vry * ny + vrz * nz
-        ksc = ks[c]
-        tx = fx0 - ksc * (vrx - vn * nx) * dt
-        ty = fy0 - ksc * (vry - vn * ny) * dt
-        tz = fz0 - ksc * (vrz - vn * nz) * dt
-        lever = ri - 0.5 * delta
-        px = pix + lever * nx
-        py = piy + lever * ny
-        pz = piz + lever * nz
-        new_state, mode, fn, sx, sy, sz, tp = bond_force(law, st, kn[c], ksc, tanphi[c], fn_max[c], fs_max[c],
-                                                         delta - init_delta[c], tx, ty, tz)
-        if mode != NO_BREAK:
-            bmode[c] = mode
-            bstep[c] = step
-            btime[c] = time
-            bpos[c3] = px
-            bpos[c3 + _U1] = py
-            bpos[c3 + _U2] = pz
-            tanphi[c] = tp
-        # a store only on a change: the state of a bond changes at most twice in a run
-        if new_state != st:
-            state[c] = new_state
-        delta_a[c] = delta
-        normal[c3] = nx
-        normal[c3 + _U1] = ny
-        normal[c3 + _U2] = nz
-        cpoint[c3] = px
-        cpoint[c3 + _U1] = py
-        cpoint[c3 + _U2] = pz
-        # an erased bond returns zero forces: the same stores as a live one, no branch
-        fn_a[c] = fn
-        fs[c3] = sx
-        fs[c3 + _U1] = sy
-        fs[c3 + _U2] = sz
-        gx = fn * nx + sx
-        gy = fn * ny + sy
-        gz = fn * nz + sz
-        force[c3] = gx
-        force[c3 + _U1] = gy
-        force[c3 + _U2] = gz
-        if new_state == GONE:
-            gone[slot] += 1
-            continue
-        if scatter:
-            _add_flat(i, -1.0, gx, gy, gz, px, py, pz, pos, out_f, out_t)
-            _add_flat(j, 1.0, gx, gy, gz, px, py, pz, pos, out_f, out_t)
+    for c0 in range(lo, hi, BOND_CHUNK):
+        m = min(hi, c0 + BOND_CHUNK) - c0
+        for k in range(m):
+            c = _U(c0 + k)
+            bi_ = _U(bi[c])
+            bj_ = _U(bj[c])
+            i = _U3 * bi_
+            j = _U3 * bj_
+            c3 = _U3 * c
+            q = _U(k)
+            g[q] = pos[i]
+            g[q + W] = pos[i + _U1]
+            g[q + _U(2) * W] = pos[i + _U2]
+            g[q + _U(3) * W] = pos[j]
+            g[q + _U(4) * W] = pos[j + _U1]
+            g[q + _U(5) * W] = pos[j + _U2]
+            g[q + _U(6) * W] = vel[i]
+            g[q + _U(7) * W] = vel[i + _U1]
+            g[q + _U(8) * W] = vel[i + _U2]
+            g[q + _U(9) * W] = vel[j]
+            g[q + _U(10) * W] = vel[j + _U1]
+            g[q + _U(11) * W] = vel[j + _U2]
+            g[q + _U(12) * W] = angvel[i]
+            g[q + _U(13) * W] = angvel[i + _U1]
+            g[q + _U(14) * W] = angvel[i + _U2]
+            g[q + _U(15) * W] = angvel[j]
+            g[q + _U(16) * W] = angvel[j + _U1]
+            g[q + _U(17) * W] = angvel[j + _U2]
+            g[q + _U(18) * W] = normal[c3]
+            g[q + _U(19) * W] = normal[c3 + _U1]
+            g[q + _U(20) * W] = normal[c3 + _U2]
+            g[q + _U(21) * W] = fs[c3]
+            g[q + _U(22) * W] = fs[c3 + _U1]
+            g[q + _U(23) * W] = fs[c3 + _U2]
+            g[q + _U(24) * W] = radius[bi_]
+            g[q + _U(25) * W] = radius[bj_]
+            g[q + _U(26) * W] = ks[c]
+            g[q + _U(27) * W] = 1.0 if fresh[c] != 0 else 0.0
+        for k in range(m):
+            q = _U(k)
+            pix = g[q]
+            piy = g[q + W]
+            piz = g[q + _U(2) * W]
+            dx = g[q + _U(3) * W] - pix
+            dy = g[q + _U(4) * W] - piy
+            dz = g[q + _U(5) * W] - piz
+            ri = g[q + _U(24) * W]
+            rj = g[q + _U(25) * W]
+            rs = ri + rj
+            dist = math.sqrt(dx * dx + dy * dy + dz * dz)
+            delta = rs - dist
+            inv = 1.0 / dist
+            nx = dx * inv
+            ny = dy * inv
+            nz = dz * inv
+            # a fresh bond (YADE isFresh) starts without shear history: computed anyway and
+            # dropped by a select, so that the loop has no branch
+            ox = g[q + _U(18) * W]
+            oy = g[q + _U(19) * W]
+            oz = g[q + _U(20) * W]
+            wix = g[q + _U(12) * W]
+            wiy = g[q + _U(13) * W]
+            wiz = g[q + _U(14) * W]
+            wjx = g[q + _U(15) * W]
+            wjy = g[q + _U(16) * W]
+            wjz = g[q + _U(17) * W]
+            spin = 0.5 * dt * (ox * (wix + wjx) + oy * (wiy + wjy) + oz * (wiz + wjz))
+            rx, ry, rz = rotate_shear(g[q + _U(21) * W], g[q + _U(22) * W], g[q + _U(23) * W], ox, oy, oz,
+                                      nx, ny, nz, spin)
+            fr = g[q + _U(27) * W] != 0.0
+            fx0 = 0.0 if fr else rx
+            fy0 = 0.0 if fr else ry
+            fz0 = 0.0 if fr else rz
+            alpha = rs * inv
+            wx = rj * wjx + ri * wix
+            wy = rj * wjy + ri * wiy
+            wz = rj * wjz + ri * wiz
+            vrx = alpha * (g[q + _U(9) * W] - g[q + _U(6) * W]) - (wy * nz - wz * ny)
+            vry = alpha * (g[q + _U(10) * W] - g[q + _U(7) * W]) - (wz * nx - wx * nz)
+            vrz = alpha * (g[q + _U(11) * W] - g[q + _U(8) * W]) - (wx * ny - wy * nx)
+            vn = vrx * nx + vry * ny + vrz * nz
+            ksc = g[q + _U(26) * W]
+            lever = ri - 0.5 * delta
+            g[K0 + q] = fx0 - ksc * (vrx - vn * nx) * dt
+            g[K0 + q + W] = fy0 - ksc * (vry - vn * ny) * dt
+            g[K0 + q + _U(2) * W] = fz0 - ksc * (vrz - vn * nz) * dt
+            g[K0 + q + _U(3) * W] = pix + lever * nx
+            g[K0 + q + _U(4) * W] = piy + lever * ny
+            g[K0 + q + _U(5) * W] = piz + lever * nz
+            g[K0 + q + _U(6) * W] = nx
+            g[K0 + q + _U(7) * W] = ny
+            g[K0 + q + _U(8) * W] = nz
+            g[K0 + q + _U(9) * W] = delta
+        for k in range(m):
+            c = _U(c0 + k)
+            st = state[c]
+            if st == GONE:
+                continue
+            q = _U(k)
+            c3 = _U3 * c
+            i = _U3 * _U(bi[c])
+            j = _U3 * _U(bj[c])
+            tx = g[K0 + q]
+            ty = g[K0 + q + W]
+            tz = g[K0 + q + _U(2) * W]
+            px = g[K0 + q + _U(3) * W]
+            py = g[K0 + q + _U(4) * W]
+            pz = g[K0 + q + _U(5) * W]
+            nx = g[K0 + q + _U(6) * W]
+            ny = g[K0 + q + _U(7) * W]
+            nz = g[K0 + q + _U(8) * W]
+            delta = g[K0 + q + _U(9) * W]
+            if fresh[c]:
+                # YADE isFresh: the bond is stress free at the distance of its first step
+                init_delta[c] = delta
+                fresh[c] = 0
+            new_state, mode, fn, sx, sy, sz, tp = bond_force(law, st, kn[c], ks[c], tanphi[c], fn_max[c],
+                                                             fs_max[c], delta - init_delta[c], tx, ty, tz)
+            if mode != NO_BREAK:
+                bmode[c] = mode
+                bstep[c] = step
+                btime[c] = time
+                bpos[c3] = px
+                bpos[c3 + _U1] = py
+                bpos[c3 + _U2] = pz
+                tanphi[c] = tp
+            # a store only on a change: the state of a bond changes at most twice in a run
+            if new_state != st:
+                state[c] = new_state
+            delta_a[c] = delta
+            normal[c3] = nx
+            normal[c3 + _U1] = ny
+            normal[c3 + _U2] = nz
+            cpoint[c3] = px
+            cpoint[c3 + _U1] = py
+            cpoint[c3 + _U2] = pz
+            # an erased bond returns zero forces: the same stores as a live one, no branch
+            fn_a[c] = fn
+            fs[c3] = sx
+            fs[c3 + _U1] = sy
+            fs[c3 + _U2] = sz
+            gx = fn * nx + sx
+            gy = fn * ny + sy
+            gz = fn * nz + sz
+            force[c3] = gx
+            force[c3 + _U1] = gy
+            force[c3 + _U2] = gz
+            if new_state == GONE:
+                gone[slot] += 1
+                continue
+            if scatter:
+                _add_flat(i, -1.0, gx, gy, gz, px, py, pz, pos, out_f, out_t)
+                _add_flat(j, 1.0, gx, gy, gz, px, py, pz, pos, out_f, out_t)
 
 
 #: bonds per block of the parallel loop (fixed: results do not depend on the thread count)
@@ -162,11 +242,12 @@ def bond_forces(law, pos, vel, angvel, radius, bi, bj, state, fresh, kn, ks, tan
     k = bi.shape[0]
     nblk = (k + BOND_BLOCK - 1) // BOND_BLOCK
     cnt = np.zeros(nblk, np.int64)  # bonds erased per block
+    scr = np.empty((nblk, (_NG + _NK) * BOND_CHUNK))  # one scratch row per block
     for b in prange(nblk):
         lo = b * BOND_BLOCK
         _bond_range(law, lo, min(k, lo + BOND_BLOCK), pos_, vel_, ang_, radius, bi, bj, state, fresh,
                     (kn, ks, fn_max, fs_max), tanphi, init_delta, nor_, fs_, fn_a, frc_, cpt_, delta_a, bstep,
-                    bmode, bps_, btime, (step, time, dt, b), False, pos_, pos_, cnt)
+                    bmode, bps_, btime, (step, time, dt, b), False, pos_, pos_, cnt, scr[b])
     return cnt.sum()
 
 
@@ -180,8 +261,9 @@ def bond_forces_scatter(law, pos, vel, angvel, radius, bi, bj, state, fresh, kn,
     on one thread.
     """
     cnt = np.zeros(1, np.int64)
+    scr = np.empty((_NG + _NK) * BOND_CHUNK)
     _bond_range(law, 0, bi.shape[0], _flat(pos), _flat(vel), _flat(angvel), radius, bi, bj, state, fresh,
                 (kn, ks, fn_max, fs_max), tanphi, init_delta, _flat(normal), _flat(fs), fn_a, _flat(force),
                 _flat(cpoint), delta_a, bstep, bmode, _flat(bpos), btime, (step, time, dt, 0), True,
-                _flat(out_f), _flat(out_t), cnt)
+                _flat(out_f), _flat(out_t), cnt, scr)
     return cnt[0]
