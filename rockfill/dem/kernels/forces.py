@@ -72,10 +72,27 @@ def _select_pairs(pos, radius, ci, cj, real, lo, hi, idx):
     return n
 
 
+#: touching candidates per chunk of the force pass of :func:`_pair_range` (its 43 scratch rows, 22 KB, stay in L1)
+PAIR_CHUNK = 64
+_PG = 26  # gathered rows per chunk
+_PK = 17  # kinematics rows per chunk
+#: scratch doubles a :func:`_pair_range` call needs
+PAIR_SCRATCH = (_PG + _PK) * PAIR_CHUNK
+
+
 @inline
 def _pair_range(law, lo, hi, idx, pos, vel, angvel, radius, mass, material, mats, ci, cj, real, params,
-                deltas, normal, cpoint, fn_a, fs_el, force, dt, scatter, out_f, out_t):
+                deltas, normal, cpoint, fn_a, fs_el, force, dt, scatter, out_f, out_t, scr):
     """Sphere–sphere candidates ``lo .. hi-1`` (flat arrays): select the touching ones, then their forces.
+
+    The force pass runs in chunks of :data:`PAIR_CHUNK` selected candidates and three
+    loops, as the bond loop: gather the two spheres' data and the contact's history into
+    contiguous rows of ``scr`` (flat, :data:`PAIR_SCRATCH` doubles); the ScGeom kinematics
+    (normal, overlap, rotated shear history, relative velocity, contact point) elementwise
+    on those rows, straight-line code that LLVM turns into SIMD; then, contact by
+    contact in order, the law, the stores and the scatter. The same operations per
+    contact as one pass (the rotation of the history of a new contact is computed and
+    dropped by a select), so results are bit-identical to it.
 
     The loops are inside the helper, so the ~20 arrays are handed over once per block: a
     per-contact call of an inlined helper with array arguments pays reference counting at
@@ -83,99 +100,173 @@ def _pair_range(law, lo, hi, idx, pos, vel, angvel, radius, mass, material, mats
     used to be a ``prange(1)`` (and paid a ~20 µs launch per step).
     """
     n = _select_pairs(pos, radius, ci, cj, real, lo, hi, idx)
-    for k in range(n):
-        c = _U(idx[k])
-        bi = _U(ci[c])  # sphere rows
-        bj = _U(cj[c])
-        i = _U3 * bi  # their offsets in the flat (n, 3) arrays
-        j = _U3 * bj
-        c3 = _U3 * c
-        c4 = _U4 * c
-        pix = pos[i]
-        piy = pos[i + _U1]
-        piz = pos[i + _U2]
-        dx = pos[j] - pix
-        dy = pos[j + _U1] - piy
-        dz = pos[j + _U2] - piz
-        ri = radius[bi]
-        rj = radius[bj]
-        rs = ri + rj
-        d2 = dx * dx + dy * dy + dz * dz
-        if d2 >= rs * rs:
-            real[c] = 0
-            deltas[c] = 0.0
-            fn_a[c] = 0.0
-            for k in range(3):
-                fs_el[c3 + _U(k)] = 0.0
-                force[c3 + _U(k)] = 0.0
-            continue
-        dist = math.sqrt(d2)
-        delta = rs - dist
-        inv = 1.0 / dist
-        nx = dx * inv
-        ny = dy * inv
-        nz = dz * inv
-        if real[c] == 0:
-            mi = mass[bi]
-            mj = mass[bj]
-            a = material[bi]
-            b = material[bj]
-            p = law_mix(law, mats[a, 0], mats[a, 1], mats[a, 3], ri, mats[b, 0], mats[b, 1], mats[b, 3], rj,
-                        mi * mj / (mi + mj))
-            params[c4] = p[0]
-            params[c4 + _U1] = p[1]
-            params[c4 + _U2] = p[2]
-            params[c4 + _U3] = p[3]
-            real[c] = 1
-            fx0 = 0.0
-            fy0 = 0.0
-            fz0 = 0.0
-        else:
-            ox = normal[c3]
-            oy = normal[c3 + _U1]
-            oz = normal[c3 + _U2]
-            spin = 0.5 * dt * (ox * (angvel[i] + angvel[j]) + oy * (angvel[i + _U1] + angvel[j + _U1])
-                               + oz * (angvel[i + _U2] + angvel[j + _U2]))
-            fx0, fy0, fz0 = rotate_shear(fs_el[c3], fs_el[c3 + _U1], fs_el[c3 + _U2], ox, oy, oz, nx, ny, nz, spin)
-        alpha = rs * inv
-        # ω_j × (-R_j n) - ω_i × (R_i n) = -(R_j ω_j + R_i ω_i) × n
-        wx = rj * angvel[j] + ri * angvel[i]
-        wy = rj * angvel[j + _U1] + ri * angvel[i + _U1]
-        wz = rj * angvel[j + _U2] + ri * angvel[i + _U2]
-        vrx = alpha * (vel[j] - vel[i]) - (wy * nz - wz * ny)
-        vry = alpha * (vel[j + _U1] - vel[i + _U1]) - (wz * nx - wx * nz)
-        vrz = alpha * (vel[j + _U2] - vel[i + _U2]) - (wx * ny - wy * nx)
-        lever = ri - 0.5 * delta
-        cx = pix + lever * nx
-        cy = piy + lever * ny
-        cz = piz + lever * nz
-        cpoint[c3] = cx
-        cpoint[c3 + _U1] = cy
-        cpoint[c3 + _U2] = cz
-        vn = vrx * nx + vry * ny + vrz * nz
-        vtx = vrx - vn * nx
-        vty = vry - vn * ny
-        vtz = vrz - vn * nz
-        fn, fex, fey, fez, ftx, fty, ftz = law_force(
-            law, params[c4], params[c4 + _U1], params[c4 + _U2], params[c4 + _U3], delta, vn,
-            vtx, vty, vtz, vtx * dt, vty * dt, vtz * dt, fx0, fy0, fz0)
-        deltas[c] = delta
-        normal[c3] = nx
-        normal[c3 + _U1] = ny
-        normal[c3 + _U2] = nz
-        fn_a[c] = fn
-        fs_el[c3] = fex
-        fs_el[c3 + _U1] = fey
-        fs_el[c3 + _U2] = fez
-        gx = fn * nx + ftx
-        gy = fn * ny + fty
-        gz = fn * nz + ftz
-        force[c3] = gx
-        force[c3 + _U1] = gy
-        force[c3 + _U2] = gz
-        if scatter:
-            _add_flat(i, -1.0, gx, gy, gz, cx, cy, cz, pos, out_f, out_t)
-            _add_flat(j, 1.0, gx, gy, gz, cx, cy, cz, pos, out_f, out_t)
+    W = _U(PAIR_CHUNK)
+    g = scr
+    K0 = _U(_PG) * W
+    for k0 in range(0, n, PAIR_CHUNK):
+        m = min(n, k0 + PAIR_CHUNK) - k0
+        for k in range(m):
+            c = _U(idx[k0 + k])
+            bi = _U(ci[c])
+            bj = _U(cj[c])
+            i = _U3 * bi
+            j = _U3 * bj
+            c3 = _U3 * c
+            q = _U(k)
+            g[q] = pos[i]
+            g[q + W] = pos[i + _U1]
+            g[q + _U(2) * W] = pos[i + _U2]
+            g[q + _U(3) * W] = pos[j]
+            g[q + _U(4) * W] = pos[j + _U1]
+            g[q + _U(5) * W] = pos[j + _U2]
+            g[q + _U(6) * W] = vel[i]
+            g[q + _U(7) * W] = vel[i + _U1]
+            g[q + _U(8) * W] = vel[i + _U2]
+            g[q + _U(9) * W] = vel[j]
+            g[q + _U(10) * W] = vel[j + _U1]
+            g[q + _U(11) * W] = vel[j + _U2]
+            g[q + _U(12) * W] = angvel[i]
+            g[q + _U(13) * W] = angvel[i + _U1]
+            g[q + _U(14) * W] = angvel[i + _U2]
+            g[q + _U(15) * W] = angvel[j]
+            g[q + _U(16) * W] = angvel[j + _U1]
+            g[q + _U(17) * W] = angvel[j + _U2]
+            g[q + _U(18) * W] = normal[c3]
+            g[q + _U(19) * W] = normal[c3 + _U1]
+            g[q + _U(20) * W] = normal[c3 + _U2]
+            g[q + _U(21) * W] = fs_el[c3]
+            g[q + _U(22) * W] = fs_el[c3 + _U1]
+            g[q + _U(23) * W] = fs_el[c3 + _U2]
+            g[q + _U(24) * W] = radius[bi]
+            g[q + _U(25) * W] = radius[bj]
+        for k in range(m):
+            q = _U(k)
+            pix = g[q]
+            piy = g[q + W]
+            piz = g[q + _U(2) * W]
+            dx = g[q + _U(3) * W] - pix
+            dy = g[q + _U(4) * W] - piy
+            dz = g[q + _U(5) * W] - piz
+            ri = g[q + _U(24) * W]
+            rj = g[q + _U(25) * W]
+            rs = ri + rj
+            d2 = dx * dx + dy * dy + dz * dz
+            # computed for candidates that stopped touching too, and dropped there
+            dist = math.sqrt(d2)
+            delta = rs - dist
+            inv = 1.0 / dist
+            nx = dx * inv
+            ny = dy * inv
+            nz = dz * inv
+            ox = g[q + _U(18) * W]
+            oy = g[q + _U(19) * W]
+            oz = g[q + _U(20) * W]
+            wix = g[q + _U(12) * W]
+            wiy = g[q + _U(13) * W]
+            wiz = g[q + _U(14) * W]
+            wjx = g[q + _U(15) * W]
+            wjy = g[q + _U(16) * W]
+            wjz = g[q + _U(17) * W]
+            spin = 0.5 * dt * (ox * (wix + wjx) + oy * (wiy + wjy) + oz * (wiz + wjz))
+            rx, ry, rz = rotate_shear(g[q + _U(21) * W], g[q + _U(22) * W], g[q + _U(23) * W], ox, oy, oz,
+                                      nx, ny, nz, spin)
+            alpha = rs * inv
+            # ω_j × (-R_j n) - ω_i × (R_i n) = -(R_j ω_j + R_i ω_i) × n
+            wx = rj * wjx + ri * wix
+            wy = rj * wjy + ri * wiy
+            wz = rj * wjz + ri * wiz
+            vrx = alpha * (g[q + _U(9) * W] - g[q + _U(6) * W]) - (wy * nz - wz * ny)
+            vry = alpha * (g[q + _U(10) * W] - g[q + _U(7) * W]) - (wz * nx - wx * nz)
+            vrz = alpha * (g[q + _U(11) * W] - g[q + _U(8) * W]) - (wx * ny - wy * nx)
+            lever = ri - 0.5 * delta
+            vn = vrx * nx + vry * ny + vrz * nz
+            g[K0 + q] = d2 - rs * rs  # >= 0: no longer touching
+            g[K0 + q + W] = delta
+            g[K0 + q + _U(2) * W] = nx
+            g[K0 + q + _U(3) * W] = ny
+            g[K0 + q + _U(4) * W] = nz
+            g[K0 + q + _U(5) * W] = rx
+            g[K0 + q + _U(6) * W] = ry
+            g[K0 + q + _U(7) * W] = rz
+            g[K0 + q + _U(8) * W] = vn
+            g[K0 + q + _U(9) * W] = vrx - vn * nx
+            g[K0 + q + _U(10) * W] = vry - vn * ny
+            g[K0 + q + _U(11) * W] = vrz - vn * nz
+            g[K0 + q + _U(12) * W] = pix + lever * nx
+            g[K0 + q + _U(13) * W] = piy + lever * ny
+            g[K0 + q + _U(14) * W] = piz + lever * nz
+            g[K0 + q + _U(15) * W] = ri
+            g[K0 + q + _U(16) * W] = rj
+        for k in range(m):
+            c = _U(idx[k0 + k])
+            q = _U(k)
+            c3 = _U3 * c
+            c4 = _U4 * c
+            if g[K0 + q] >= 0.0:
+                real[c] = 0
+                deltas[c] = 0.0
+                fn_a[c] = 0.0
+                for a in range(3):
+                    fs_el[c3 + _U(a)] = 0.0
+                    force[c3 + _U(a)] = 0.0
+                continue
+            delta = g[K0 + q + W]
+            nx = g[K0 + q + _U(2) * W]
+            ny = g[K0 + q + _U(3) * W]
+            nz = g[K0 + q + _U(4) * W]
+            if real[c] == 0:
+                bi = ci[c]
+                bj = cj[c]
+                mi = mass[bi]
+                mj = mass[bj]
+                a = material[bi]
+                b = material[bj]
+                p = law_mix(law, mats[a, 0], mats[a, 1], mats[a, 3], g[K0 + q + _U(15) * W], mats[b, 0],
+                            mats[b, 1], mats[b, 3], g[K0 + q + _U(16) * W], mi * mj / (mi + mj))
+                params[c4] = p[0]
+                params[c4 + _U1] = p[1]
+                params[c4 + _U2] = p[2]
+                params[c4 + _U3] = p[3]
+                real[c] = 1
+                fx0 = 0.0
+                fy0 = 0.0
+                fz0 = 0.0
+            else:
+                fx0 = g[K0 + q + _U(5) * W]
+                fy0 = g[K0 + q + _U(6) * W]
+                fz0 = g[K0 + q + _U(7) * W]
+            vn = g[K0 + q + _U(8) * W]
+            vtx = g[K0 + q + _U(9) * W]
+            vty = g[K0 + q + _U(10) * W]
+            vtz = g[K0 + q + _U(11) * W]
+            cx = g[K0 + q + _U(12) * W]
+            cy = g[K0 + q + _U(13) * W]
+            cz = g[K0 + q + _U(14) * W]
+            cpoint[c3] = cx
+            cpoint[c3 + _U1] = cy
+            cpoint[c3 + _U2] = cz
+            fn, fex, fey, fez, ftx, fty, ftz = law_force(
+                law, params[c4], params[c4 + _U1], params[c4 + _U2], params[c4 + _U3], delta, vn,
+                vtx, vty, vtz, vtx * dt, vty * dt, vtz * dt, fx0, fy0, fz0)
+            deltas[c] = delta
+            normal[c3] = nx
+            normal[c3 + _U1] = ny
+            normal[c3 + _U2] = nz
+            fn_a[c] = fn
+            fs_el[c3] = fex
+            fs_el[c3 + _U1] = fey
+            fs_el[c3 + _U2] = fez
+            gx = fn * nx + ftx
+            gy = fn * ny + fty
+            gz = fn * nz + ftz
+            force[c3] = gx
+            force[c3 + _U1] = gy
+            force[c3 + _U2] = gz
+            if scatter:
+                i = _U3 * _U(ci[c])
+                j = _U3 * _U(cj[c])
+                _add_flat(i, -1.0, gx, gy, gz, cx, cy, cz, pos, out_f, out_t)
+                _add_flat(j, 1.0, gx, gy, gz, cx, cy, cz, pos, out_f, out_t)
 
 
 @inline
@@ -220,8 +311,9 @@ def pair_forces(law, pos, vel, angvel, radius, mass, material, mats, ci, cj, rea
         lo = b * PAIR_BLOCK
         hi = min(m, lo + PAIR_BLOCK)
         idx = np.empty(hi - lo, np.int64)
+        scr = np.empty(PAIR_SCRATCH)
         _pair_range(law, lo, hi, idx, pos_, vel_, ang_, radius, mass, material, mats, ci, cj, real, par_,
-                    deltas, nor_, cpt_, fn_a, fs_, frc_, dt, False, pos_, pos_)
+                    deltas, nor_, cpt_, fn_a, fs_, frc_, dt, False, pos_, pos_, scr)
 
 
 @kernel
@@ -250,10 +342,11 @@ def pair_forces_scatter(law, pos, vel, angvel, radius, mass, material, mats, ci,
     nblk = (m + PAIR_BLOCK - 1) // PAIR_BLOCK
     # one block at a time, in order: the sums must run in contact order
     idx = np.empty(PAIR_BLOCK, np.int64)
+    scr = np.empty(PAIR_SCRATCH)
     for b in range(nblk):
         lo = b * PAIR_BLOCK
         _pair_range(law, lo, min(m, lo + PAIR_BLOCK), idx, pos_, vel_, ang_, radius, mass, material, mats, ci, cj,
-                    real, par_, deltas, nor_, cpt_, fn_a, fs_, frc_, dt, True, of_, ot_)
+                    real, par_, deltas, nor_, cpt_, fn_a, fs_, frc_, dt, True, of_, ot_, scr)
 
 
 @inline
