@@ -50,6 +50,105 @@ def _rot(w0, t, inr, lam, dt, free):
     return w1 if free else w0
 
 
+#: spheres per staged block of :func:`_leap_range_staged`, and its scratch rows
+LEAP_BLOCK = 32
+_LR = 37
+
+
+@inline
+def _kinetic(m, inr, v0x, v0y, v0z, v1x, v1y, v1z, w0x, w0y, w0z, w1x, w1y, w1z):
+    """Kinetic energy of one sphere at mid-step velocities [J], its six terms summed first."""
+    vmx = 0.5 * (v0x + v1x)
+    vmy = 0.5 * (v0y + v1y)
+    vmz = 0.5 * (v0z + v1z)
+    wmx = 0.5 * (w0x + w1x)
+    wmy = 0.5 * (w0y + w1y)
+    wmz = 0.5 * (w0z + w1z)
+    return 0.5 * (m * (vmx * vmx + vmy * vmy + vmz * vmz) + inr * (wmx * wmx + wmy * wmy + wmz * wmz))
+
+
+@inline
+def _leap_range_staged(pos_, vel_, ang_, frc_, trq_, ext_, ref_, mass, inertia, fixed, g0, g1, g2, damping, dt,
+                       lo, hi):
+    """:func:`_leap_range` without orientation, in staged blocks of :data:`LEAP_BLOCK` spheres.
+
+    Each block is copied into contiguous rows of a scratch array, updated there by an
+    elementwise loop that LLVM turns into SIMD (on the sphere arrays themselves it does
+    not: it cannot rule out that they overlap), and copied back; the reductions run last.
+    The same operations per degree of freedom as :func:`_leap_range`, so positions and
+    velocities are bit-identical to it.
+    """
+    W = _U(LEAP_BLOCK)
+    s = np.empty(_LR * LEAP_BLOCK)
+    e = 0.0
+    dm = 0.0
+    nb = 0.0
+    for b0 in range(lo, hi, LEAP_BLOCK):
+        m_ = min(hi, b0 + LEAP_BLOCK) - b0
+        for k in range(m_):
+            u = _U(b0 + k)
+            q = _U3 * u
+            r = _U(k)
+            fx = fixed[u]
+            for a in range(3):
+                ua = _U(a)
+                s[r + ua * W] = pos_[q + ua]
+                s[r + (_U3 + ua) * W] = vel_[q + ua]
+                s[r + (_U(6) + ua) * W] = ang_[q + ua]
+                s[r + (_U(9) + ua) * W] = frc_[q + ua] + ext_[q + ua]
+                s[r + (_U(12) + ua) * W] = trq_[q + ua]
+                s[r + (_U(15) + ua) * W] = ref_[q + ua]
+            s[r + _U(18) * W] = mass[u]
+            s[r + _U(19) * W] = inertia[u]
+            for a in range(6):
+                s[r + _U(20 + a) * W] = 1.0 if ((fx >> a) & 1) == 0 else 0.0
+        for k in range(m_):
+            r = _U(k)
+            m = s[r + _U(18) * W]
+            inr = s[r + _U(19) * W]
+            v0x = s[r + _U3 * W]
+            v0y = s[r + _U(4) * W]
+            v0z = s[r + _U(5) * W]
+            w0x = s[r + _U(6) * W]
+            w0y = s[r + _U(7) * W]
+            w0z = s[r + _U(8) * W]
+            v1x, xx = _dof(s[r], v0x, s[r + _U(9) * W], m, g0, damping, dt, s[r + _U(20) * W] != 0.0)
+            v1y, xy = _dof(s[r + W], v0y, s[r + _U(10) * W], m, g1, damping, dt, s[r + _U(21) * W] != 0.0)
+            v1z, xz = _dof(s[r + _U2 * W], v0z, s[r + _U(11) * W], m, g2, damping, dt, s[r + _U(22) * W] != 0.0)
+            w1x = _rot(w0x, s[r + _U(12) * W], inr, damping, dt, s[r + _U(23) * W] != 0.0)
+            w1y = _rot(w0y, s[r + _U(13) * W], inr, damping, dt, s[r + _U(24) * W] != 0.0)
+            w1z = _rot(w0z, s[r + _U(14) * W], inr, damping, dt, s[r + _U(25) * W] != 0.0)
+            s[r + _U(26) * W] = v1x
+            s[r + _U(27) * W] = v1y
+            s[r + _U(28) * W] = v1z
+            s[r + _U(29) * W] = w1x
+            s[r + _U(30) * W] = w1y
+            s[r + _U(31) * W] = w1z
+            s[r + _U(32) * W] = xx
+            s[r + _U(33) * W] = xy
+            s[r + _U(34) * W] = xz
+            s[r + _U(35) * W] = _kinetic(m, inr, v0x, v0y, v0z, v1x, v1y, v1z, w0x, w0y, w0z, w1x, w1y, w1z)
+            d0 = xx - s[r + _U(15) * W]
+            d1 = xy - s[r + _U(16) * W]
+            d2 = xz - s[r + _U(17) * W]
+            s[r + _U(36) * W] = d0 * d0 + d1 * d1 + d2 * d2
+        for k in range(m_):
+            q = _U3 * _U(b0 + k)
+            r = _U(k)
+            for a in range(3):
+                ua = _U(a)
+                vel_[q + ua] = s[r + (_U(26) + ua) * W]
+                ang_[q + ua] = s[r + (_U(29) + ua) * W]
+                pos_[q + ua] = s[r + (_U(32) + ua) * W]
+            e += s[r + _U(35) * W]
+            dd = s[r + _U(36) * W]
+            if not (dd <= 1e300):  # also catches NaN
+                nb += 1.0
+            elif dd > dm:
+                dm = dd
+    return e, dm, nb
+
+
 @inline
 def _leap_range(pos_, vel_, ang_, ori_, frc_, trq_, ext_, ref_, mass, inertia, fixed, g0, g1, g2, damping, dt,
                 track_orientation, lo, hi):
@@ -84,19 +183,7 @@ def _leap_range(pos_, vel_, ang_, ori_, frc_, trq_, ext_, ref_, mass, inertia, f
         pos_[q] = xx
         pos_[q + _U1] = xy
         pos_[q + _U2] = xz
-        # the order of the plain loop (x: translation, rotation; then y; then z)
-        vm = 0.5 * (v0x + v1x)
-        e += 0.5 * m * vm * vm
-        wm = 0.5 * (w0x + w1x)
-        e += 0.5 * inr * wm * wm
-        vm = 0.5 * (v0y + v1y)
-        e += 0.5 * m * vm * vm
-        wm = 0.5 * (w0y + w1y)
-        e += 0.5 * inr * wm * wm
-        vm = 0.5 * (v0z + v1z)
-        e += 0.5 * m * vm * vm
-        wm = 0.5 * (w0z + w1z)
-        e += 0.5 * inr * wm * wm
+        e += _kinetic(m, inr, v0x, v0y, v0z, v1x, v1y, v1z, w0x, w0y, w0z, w1x, w1y, w1z)
         if track_orientation:
             wn = math.sqrt(w1x * w1x + w1y * w1y + w1z * w1z)
             if wn > 0.0:
@@ -152,6 +239,11 @@ def leapfrog(pos, vel, angvel, orient, force, torque, ext_force, mass, inertia, 
     26 -> 23.5 ns per sphere (10k spheres), call overhead 5.9 -> 2.9 µs (one scratch array
     instead of three, reduced in a loop). The divisions by ``m`` and ``I`` stay (YADE
     divides; a reciprocal would save ~3 ns per sphere but change results by round-off).
+    Without orientation the spheres go through staged blocks (:func:`_leap_range_staged`):
+    SIMD, 145 -> 121 µs a step on the 6433-ball agglomerate (one thread), positions and
+    velocities bit-identical. The kinetic energy sums each sphere's six terms first and
+    then the spheres: equal to the component-by-component sum to round-off (a diagnostic,
+    not state; 3e-16 relative on the crushing test).
     """
     n = pos.shape[0]
     # one scratch row per chunk: [kinetic energy, max |x - ref|², n_bad]
@@ -171,8 +263,12 @@ def leapfrog(pos, vel, angvel, orient, force, torque, ext_force, mass, inertia, 
     for t in prange(_NCHUNK):
         lo = t * chunk
         hi = min(n, lo + chunk)
-        e, dm, nb = _leap_range(pos_, vel_, ang_, ori_, frc_, trq_, ext_, ref_, mass, inertia, fixed, g0, g1, g2,
-                                damping, dt, track_orientation, lo, hi)
+        if track_orientation:
+            e, dm, nb = _leap_range(pos_, vel_, ang_, ori_, frc_, trq_, ext_, ref_, mass, inertia, fixed, g0, g1,
+                                    g2, damping, dt, True, lo, hi)
+        else:
+            e, dm, nb = _leap_range_staged(pos_, vel_, ang_, frc_, trq_, ext_, ref_, mass, inertia, fixed, g0, g1,
+                                           g2, damping, dt, lo, hi)
         acc[t, 0] = e
         acc[t, 1] = dm
         acc[t, 2] = nb
