@@ -3,6 +3,7 @@
     python benchmarks/single_crushing_vs_yade.py                   # d_e = 0.36 mm, 3000 steps, 1 thread
     python benchmarks/single_crushing_vs_yade.py --threads 2 --steps 5000
     python benchmarks/single_crushing_vs_yade.py --full            # also time rockfill's whole run
+    python benchmarks/single_crushing_vs_yade.py --no-yade         # rockfill only (it/s wall and per CPU-s)
 
 Both codes run the same scene (6433 balls, 15,728 JCFPM bonds, plane platens, dt =
 0.5 × P-wave step) for the same number of iterations from the start of loading, with the
@@ -16,6 +17,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import shutil
 import subprocess
 import sys
@@ -28,13 +30,14 @@ sys.path.insert(0, str(ROOT / "validation"))
 
 
 def rockfill_speed(cfg, steps):
+    """``(it/s wall, it/s of CPU time)`` of ``steps`` steps after 100 warm-up steps."""
     from rockfill.experiments.single_crushing import SingleParticleCrushingTest
 
     scene, _, _ = SingleParticleCrushingTest(cfg).build_scene()
     scene.run(100)  # compile, bond, first contacts
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     scene.run(steps)
-    return steps / (time.perf_counter() - t0)
+    return steps / (time.perf_counter() - t0), steps / (time.process_time() - c0)
 
 
 def yade_speed(cfg, steps, threads):
@@ -56,6 +59,7 @@ def main(argv=None):
     ap.add_argument("--threads", type=int, default=1)
     ap.add_argument("--repeat", type=int, default=2)
     ap.add_argument("--full", action="store_true", help="also time rockfill's complete run")
+    ap.add_argument("--no-yade", action="store_true", help="time rockfill only")
     args = ap.parse_args(argv)
     from yade_single_crushing import make_config
 
@@ -70,17 +74,18 @@ def main(argv=None):
     rf, yd = [], []
     for _ in range(args.repeat):
         rf.append(rockfill_speed(cfg, args.steps))
-        if shutil.which("yade"):
+        if shutil.which("yade") and not args.no_yade:
             yd.append(yade_speed(cfg, args.steps, args.threads))
-    r = max(rf)
-    print(f"rockfill : {r:8.1f} it/s  (runs: {', '.join(f'{x:.0f}' for x in rf)}) -> full run {full / r / 60:.1f} min")
+    r = max(x[0] for x in rf)
+    print(f"rockfill : {r:8.1f} it/s  (runs: {', '.join(f'{x:.0f}' for x, _ in rf)}; per CPU-s: "
+          f"{', '.join(f'{c:.0f}' for _, c in rf)}; load {os.getloadavg()[0]:.2f}) -> full run {full / r / 60:.1f} min")
     if yd:
         y = max(yd)
         print(f"YADE     : {y:8.1f} it/s  (runs: {', '.join(f'{x:.0f}' for x in yd)}) -> full run "
               f"{full / y / 60:.1f} min (extrapolated)")
         print(f"ratio    : {r / y:8.1f} x  (goal >= 10)")
     else:
-        print("YADE not installed: no ratio")
+        print("YADE skipped (--no-yade): no ratio" if args.no_yade else "YADE not installed: no ratio")
     if args.full:
         res = test.run()
         print(f"rockfill full run: {res.steps} steps in {res.wall_time:.1f} s = {res.steps_per_second:.0f} it/s; "
