@@ -12,6 +12,10 @@ computation on that list only. They index flat views of the arrays with unsigned
 integers. Results are bit-identical to the plain one-pass loop (same operations in the
 same order per contact, sums in contact order); the speed-up is about 1.25x on a dense
 pack where half of the candidates touch (benchmarks/engine_throughput.py).
+The force pass itself runs in chunks of :data:`PAIR_CHUNK` listed candidates: gather into
+scratch rows, SIMD kinematics, then the law contact by contact (see :func:`_pair_range`);
+bit-identical again, and 11-25 % more contact updates per CPU-second on the 10k FCC and
+random packs (one thread), pair kernel 319 -> ~275 µs a step on the Table IV.3 agglomerate.
 
 On one thread the engine calls serial kernels (``*_scatter``): a ``prange`` launch costs
 ~20 µs of CPU with the workqueue layer even on one thread. Their per-contact loops sit
