@@ -18,7 +18,7 @@ from numba import prange
 
 from rockfill.dem.kernels._jit import inline, kernel, pkernel
 from rockfill.dem.kernels.forces import _add_flat, _flat
-from rockfill.dem.kernels.geometry import rotate_shear
+from rockfill.dem.kernels.geometry import PAIR_ROWS, gather_pair, pair_kinematics
 from rockfill.dem.laws.jcfpm import GONE, NO_BREAK, bond_force
 
 
@@ -31,7 +31,7 @@ _U3 = np.uint64(3)
 #: bonds per chunk of :func:`_bond_range`: its scratch rows (38 x 64 doubles, 19 KB) stay in L1
 BOND_CHUNK = 64
 #: rows of the gathered sphere and bond data, and of the kinematics, per chunk
-_NG = 28
+_NG = PAIR_ROWS + 2  # + the shear stiffness and the fresh flag
 _NK = 10
 
 
@@ -69,84 +69,21 @@ def _bond_range(law, lo, hi, pos, vel, angvel, radius, bi, bj, state, fresh, sti
         m = min(hi, c0 + BOND_CHUNK) - c0
         for k in range(m):
             c = _U(c0 + k)
-            bi_ = _U(bi[c])
-            bj_ = _U(bj[c])
-            i = _U3 * bi_
-            j = _U3 * bj_
-            c3 = _U3 * c
             q = _U(k)
-            g[q] = pos[i]
-            g[q + W] = pos[i + _U1]
-            g[q + _U(2) * W] = pos[i + _U2]
-            g[q + _U(3) * W] = pos[j]
-            g[q + _U(4) * W] = pos[j + _U1]
-            g[q + _U(5) * W] = pos[j + _U2]
-            g[q + _U(6) * W] = vel[i]
-            g[q + _U(7) * W] = vel[i + _U1]
-            g[q + _U(8) * W] = vel[i + _U2]
-            g[q + _U(9) * W] = vel[j]
-            g[q + _U(10) * W] = vel[j + _U1]
-            g[q + _U(11) * W] = vel[j + _U2]
-            g[q + _U(12) * W] = angvel[i]
-            g[q + _U(13) * W] = angvel[i + _U1]
-            g[q + _U(14) * W] = angvel[i + _U2]
-            g[q + _U(15) * W] = angvel[j]
-            g[q + _U(16) * W] = angvel[j + _U1]
-            g[q + _U(17) * W] = angvel[j + _U2]
-            g[q + _U(18) * W] = normal[c3]
-            g[q + _U(19) * W] = normal[c3 + _U1]
-            g[q + _U(20) * W] = normal[c3 + _U2]
-            g[q + _U(21) * W] = fs[c3]
-            g[q + _U(22) * W] = fs[c3 + _U1]
-            g[q + _U(23) * W] = fs[c3 + _U2]
-            g[q + _U(24) * W] = radius[bi_]
-            g[q + _U(25) * W] = radius[bj_]
-            g[q + _U(26) * W] = ks[c]
-            g[q + _U(27) * W] = 1.0 if fresh[c] != 0 else 0.0
+            gather_pair(g, q, W, pos, vel, angvel, normal, fs, radius, _U(bi[c]), _U(bj[c]), _U3 * c)
+            g[q + _U(PAIR_ROWS) * W] = ks[c]
+            g[q + _U(PAIR_ROWS + 1) * W] = 1.0 if fresh[c] != 0 else 0.0
         for k in range(m):
             q = _U(k)
-            pix = g[q]
-            piy = g[q + W]
-            piz = g[q + _U(2) * W]
-            dx = g[q + _U(3) * W] - pix
-            dy = g[q + _U(4) * W] - piy
-            dz = g[q + _U(5) * W] - piz
-            ri = g[q + _U(24) * W]
-            rj = g[q + _U(25) * W]
-            rs = ri + rj
-            dist = math.sqrt(dx * dx + dy * dy + dz * dz)
-            delta = rs - dist
-            inv = 1.0 / dist
-            nx = dx * inv
-            ny = dy * inv
-            nz = dz * inv
+            (pix, piy, piz, ri, rj, rs, d2, delta, nx, ny, nz, rx, ry, rz, vrx, vry, vrz,
+             vn) = pair_kinematics(g, q, W, dt)
             # a fresh bond (YADE isFresh) starts without shear history: computed anyway and
             # dropped by a select, so that the loop has no branch
-            ox = g[q + _U(18) * W]
-            oy = g[q + _U(19) * W]
-            oz = g[q + _U(20) * W]
-            wix = g[q + _U(12) * W]
-            wiy = g[q + _U(13) * W]
-            wiz = g[q + _U(14) * W]
-            wjx = g[q + _U(15) * W]
-            wjy = g[q + _U(16) * W]
-            wjz = g[q + _U(17) * W]
-            spin = 0.5 * dt * (ox * (wix + wjx) + oy * (wiy + wjy) + oz * (wiz + wjz))
-            rx, ry, rz = rotate_shear(g[q + _U(21) * W], g[q + _U(22) * W], g[q + _U(23) * W], ox, oy, oz,
-                                      nx, ny, nz, spin)
-            fr = g[q + _U(27) * W] != 0.0
+            fr = g[q + _U(PAIR_ROWS + 1) * W] != 0.0
             fx0 = 0.0 if fr else rx
             fy0 = 0.0 if fr else ry
             fz0 = 0.0 if fr else rz
-            alpha = rs * inv
-            wx = rj * wjx + ri * wix
-            wy = rj * wjy + ri * wiy
-            wz = rj * wjz + ri * wiz
-            vrx = alpha * (g[q + _U(9) * W] - g[q + _U(6) * W]) - (wy * nz - wz * ny)
-            vry = alpha * (g[q + _U(10) * W] - g[q + _U(7) * W]) - (wz * nx - wx * nz)
-            vrz = alpha * (g[q + _U(11) * W] - g[q + _U(8) * W]) - (wx * ny - wy * nx)
-            vn = vrx * nx + vry * ny + vrz * nz
-            ksc = g[q + _U(26) * W]
+            ksc = g[q + _U(PAIR_ROWS) * W]
             lever = ri - 0.5 * delta
             g[K0 + q] = fx0 - ksc * (vrx - vn * nx) * dt
             g[K0 + q + W] = fy0 - ksc * (vry - vn * ny) * dt

@@ -32,7 +32,7 @@ import numpy as np
 from numba import prange
 
 from rockfill.dem.kernels._jit import inline, kernel, pkernel
-from rockfill.dem.kernels.geometry import rotate_shear, sphere_wall
+from rockfill.dem.kernels.geometry import PAIR_ROWS, gather_pair, pair_kinematics, rotate_shear, sphere_wall
 from rockfill.dem.laws.base import law_energy, law_force, law_mix
 
 
@@ -78,7 +78,7 @@ def _select_pairs(pos, radius, ci, cj, real, lo, hi, idx):
 
 #: touching candidates per chunk of the force pass of :func:`_pair_range` (its 43 scratch rows, 22 KB, stay in L1)
 PAIR_CHUNK = 64
-_PG = 26  # gathered rows per chunk
+_PG = PAIR_ROWS  # gathered rows per chunk
 _PK = 17  # kinematics rows per chunk
 #: scratch doubles a :func:`_pair_range` call needs
 PAIR_SCRATCH = (_PG + _PK) * PAIR_CHUNK
@@ -111,79 +111,13 @@ def _pair_range(law, lo, hi, idx, pos, vel, angvel, radius, mass, material, mats
         m = min(n, k0 + PAIR_CHUNK) - k0
         for k in range(m):
             c = _U(idx[k0 + k])
-            bi = _U(ci[c])
-            bj = _U(cj[c])
-            i = _U3 * bi
-            j = _U3 * bj
-            c3 = _U3 * c
-            q = _U(k)
-            g[q] = pos[i]
-            g[q + W] = pos[i + _U1]
-            g[q + _U(2) * W] = pos[i + _U2]
-            g[q + _U(3) * W] = pos[j]
-            g[q + _U(4) * W] = pos[j + _U1]
-            g[q + _U(5) * W] = pos[j + _U2]
-            g[q + _U(6) * W] = vel[i]
-            g[q + _U(7) * W] = vel[i + _U1]
-            g[q + _U(8) * W] = vel[i + _U2]
-            g[q + _U(9) * W] = vel[j]
-            g[q + _U(10) * W] = vel[j + _U1]
-            g[q + _U(11) * W] = vel[j + _U2]
-            g[q + _U(12) * W] = angvel[i]
-            g[q + _U(13) * W] = angvel[i + _U1]
-            g[q + _U(14) * W] = angvel[i + _U2]
-            g[q + _U(15) * W] = angvel[j]
-            g[q + _U(16) * W] = angvel[j + _U1]
-            g[q + _U(17) * W] = angvel[j + _U2]
-            g[q + _U(18) * W] = normal[c3]
-            g[q + _U(19) * W] = normal[c3 + _U1]
-            g[q + _U(20) * W] = normal[c3 + _U2]
-            g[q + _U(21) * W] = fs_el[c3]
-            g[q + _U(22) * W] = fs_el[c3 + _U1]
-            g[q + _U(23) * W] = fs_el[c3 + _U2]
-            g[q + _U(24) * W] = radius[bi]
-            g[q + _U(25) * W] = radius[bj]
+            gather_pair(g, _U(k), W, pos, vel, angvel, normal, fs_el, radius, _U(ci[c]), _U(cj[c]), _U3 * c)
         for k in range(m):
             q = _U(k)
-            pix = g[q]
-            piy = g[q + W]
-            piz = g[q + _U(2) * W]
-            dx = g[q + _U(3) * W] - pix
-            dy = g[q + _U(4) * W] - piy
-            dz = g[q + _U(5) * W] - piz
-            ri = g[q + _U(24) * W]
-            rj = g[q + _U(25) * W]
-            rs = ri + rj
-            d2 = dx * dx + dy * dy + dz * dz
             # computed for candidates that stopped touching too, and dropped there
-            dist = math.sqrt(d2)
-            delta = rs - dist
-            inv = 1.0 / dist
-            nx = dx * inv
-            ny = dy * inv
-            nz = dz * inv
-            ox = g[q + _U(18) * W]
-            oy = g[q + _U(19) * W]
-            oz = g[q + _U(20) * W]
-            wix = g[q + _U(12) * W]
-            wiy = g[q + _U(13) * W]
-            wiz = g[q + _U(14) * W]
-            wjx = g[q + _U(15) * W]
-            wjy = g[q + _U(16) * W]
-            wjz = g[q + _U(17) * W]
-            spin = 0.5 * dt * (ox * (wix + wjx) + oy * (wiy + wjy) + oz * (wiz + wjz))
-            rx, ry, rz = rotate_shear(g[q + _U(21) * W], g[q + _U(22) * W], g[q + _U(23) * W], ox, oy, oz,
-                                      nx, ny, nz, spin)
-            alpha = rs * inv
-            # ω_j × (-R_j n) - ω_i × (R_i n) = -(R_j ω_j + R_i ω_i) × n
-            wx = rj * wjx + ri * wix
-            wy = rj * wjy + ri * wiy
-            wz = rj * wjz + ri * wiz
-            vrx = alpha * (g[q + _U(9) * W] - g[q + _U(6) * W]) - (wy * nz - wz * ny)
-            vry = alpha * (g[q + _U(10) * W] - g[q + _U(7) * W]) - (wz * nx - wx * nz)
-            vrz = alpha * (g[q + _U(11) * W] - g[q + _U(8) * W]) - (wx * ny - wy * nx)
+            (pix, piy, piz, ri, rj, rs, d2, delta, nx, ny, nz, rx, ry, rz, vrx, vry, vrz,
+             vn) = pair_kinematics(g, q, W, dt)
             lever = ri - 0.5 * delta
-            vn = vrx * nx + vry * ny + vrz * nz
             g[K0 + q] = d2 - rs * rs  # >= 0: no longer touching
             g[K0 + q + W] = delta
             g[K0 + q + _U(2) * W] = nx

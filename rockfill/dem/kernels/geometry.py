@@ -4,7 +4,14 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
 from rockfill.dem.kernels._jit import inline
+
+_U = np.uint64
+_U1 = np.uint64(1)
+_U2 = np.uint64(2)
+_U3 = np.uint64(3)
 
 #: wall kinds
 PLANE, DISC, CYLINDER = 0, 1, 2
@@ -77,3 +84,98 @@ def sphere_wall(kind, px, py, pz, ax, ay, az, wr, wl, x, y, z, r):
     if rho <= 1e-300:
         return r - wr, 1.0, 0.0, 0.0
     return r - (wr - rho), ex / rho, ey / rho, ez / rho
+
+
+#: rows of a pair's gathered state in a chunk's scratch (see :func:`gather_pair`)
+PAIR_ROWS = 26
+
+
+@inline
+def gather_pair(g, q, w, pos, vel, angvel, normal, fs, radius, bi, bj, c3):
+    """Copy pair ``q`` of a chunk into column ``q`` of the scratch rows ``g`` (row stride ``w``).
+
+    Rows: position of i (0–2) and j (3–5), velocities (6–11), angular velocities (12–17),
+    old normal (18–20), old elastic shear force (21–23), radii (24, 25). The chunked
+    kernels gather first, so that :func:`pair_kinematics` runs as straight-line code over
+    contiguous rows, which LLVM turns into SIMD instructions. Flat arrays, unsigned indices.
+    """
+    i = _U3 * bi
+    j = _U3 * bj
+    g[q] = pos[i]
+    g[q + w] = pos[i + _U1]
+    g[q + _U(2) * w] = pos[i + _U2]
+    g[q + _U(3) * w] = pos[j]
+    g[q + _U(4) * w] = pos[j + _U1]
+    g[q + _U(5) * w] = pos[j + _U2]
+    g[q + _U(6) * w] = vel[i]
+    g[q + _U(7) * w] = vel[i + _U1]
+    g[q + _U(8) * w] = vel[i + _U2]
+    g[q + _U(9) * w] = vel[j]
+    g[q + _U(10) * w] = vel[j + _U1]
+    g[q + _U(11) * w] = vel[j + _U2]
+    g[q + _U(12) * w] = angvel[i]
+    g[q + _U(13) * w] = angvel[i + _U1]
+    g[q + _U(14) * w] = angvel[i + _U2]
+    g[q + _U(15) * w] = angvel[j]
+    g[q + _U(16) * w] = angvel[j + _U1]
+    g[q + _U(17) * w] = angvel[j + _U2]
+    g[q + _U(18) * w] = normal[c3]
+    g[q + _U(19) * w] = normal[c3 + _U1]
+    g[q + _U(20) * w] = normal[c3 + _U2]
+    g[q + _U(21) * w] = fs[c3]
+    g[q + _U(22) * w] = fs[c3 + _U1]
+    g[q + _U(23) * w] = fs[c3 + _U2]
+    g[q + _U(24) * w] = radius[bi]
+    g[q + _U(25) * w] = radius[bj]
+
+
+@inline
+def pair_kinematics(g, q, w, dt):
+    """ScGeom of gathered pair ``q``: overlap, normal, rotated shear history, relative velocity.
+
+    Returns ``(pix, piy, piz, ri, rj, rs, d2, delta, nx, ny, nz, rx, ry, rz, vrx, vry, vrz,
+    vn)``: the position of i, the radii and their sum, the squared distance, the overlap
+    ``rs - |x_j - x_i|``, the unit normal from i to j, the old elastic shear force carried
+    into the new tangent plane (:func:`rotate_shear`), the relative velocity at the contact
+    as YADE's ``avoidGranularRatcheting`` (``α(v_j - v_i) - (R_j ω_j + R_i ω_i) × n``,
+    ``α = rs/|x_j - x_i|``) and its normal part. Computed also for pairs that no longer
+    touch (callers drop them), so that the chunk loop has no branch.
+    """
+    pix = g[q]
+    piy = g[q + w]
+    piz = g[q + _U(2) * w]
+    dx = g[q + _U(3) * w] - pix
+    dy = g[q + _U(4) * w] - piy
+    dz = g[q + _U(5) * w] - piz
+    ri = g[q + _U(24) * w]
+    rj = g[q + _U(25) * w]
+    rs = ri + rj
+    d2 = dx * dx + dy * dy + dz * dz
+    dist = math.sqrt(d2)
+    delta = rs - dist
+    inv = 1.0 / dist
+    nx = dx * inv
+    ny = dy * inv
+    nz = dz * inv
+    ox = g[q + _U(18) * w]
+    oy = g[q + _U(19) * w]
+    oz = g[q + _U(20) * w]
+    wix = g[q + _U(12) * w]
+    wiy = g[q + _U(13) * w]
+    wiz = g[q + _U(14) * w]
+    wjx = g[q + _U(15) * w]
+    wjy = g[q + _U(16) * w]
+    wjz = g[q + _U(17) * w]
+    spin = 0.5 * dt * (ox * (wix + wjx) + oy * (wiy + wjy) + oz * (wiz + wjz))
+    rx, ry, rz = rotate_shear(g[q + _U(21) * w], g[q + _U(22) * w], g[q + _U(23) * w], ox, oy, oz,
+                              nx, ny, nz, spin)
+    alpha = rs * inv
+    # ω_j × (-R_j n) - ω_i × (R_i n) = -(R_j ω_j + R_i ω_i) × n
+    wx = rj * wjx + ri * wix
+    wy = rj * wjy + ri * wiy
+    wz = rj * wjz + ri * wiz
+    vrx = alpha * (g[q + _U(9) * w] - g[q + _U(6) * w]) - (wy * nz - wz * ny)
+    vry = alpha * (g[q + _U(10) * w] - g[q + _U(7) * w]) - (wz * nx - wx * nz)
+    vrz = alpha * (g[q + _U(11) * w] - g[q + _U(8) * w]) - (wx * ny - wy * nx)
+    vn = vrx * nx + vry * ny + vrz * nz
+    return pix, piy, piz, ri, rj, rs, d2, delta, nx, ny, nz, rx, ry, rz, vrx, vry, vrz, vn
