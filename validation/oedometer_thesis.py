@@ -153,7 +153,11 @@ def main(argv=None):
     ap.add_argument("--final", type=float, default=None,
                     help="final σ_v of the d_n = 2.5 mm run [Pa] (16e6; --quick: 4e6); the 5 and 10 mm runs "
                          "stop at the same σ_v/σ_0")
-    ap.add_argument("--criteria-particles", type=int, default=2500,
+    # the thesis ends each criterion's run "when there is a large number of particles covering
+    # a wide range of sizes": at 2500 particles σ_1's fragments span only 1.1-2.2 mm (its
+    # N_cum looks fractal over that factor of 2); by ~5000 every criterion's developed
+    # range reaches 0.7-0.9 mm, or the run has reached --final (q_CN: 2797 at 16 MPa)
+    ap.add_argument("--criteria-particles", type=int, default=5000,
                     help="--criteria: stop each criterion's run at this particle count (or at --final)")
     ap.add_argument("--out", default="validation_out/oedometer")
     ap.add_argument("--reuse", action="append", default=[], metavar="NAME=DIR",
