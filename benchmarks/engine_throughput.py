@@ -264,8 +264,11 @@ def time_yade(law_name, n, threads, steps, skin, dt, repeat=1, scene="fcc", sort
         script = os.path.join(tmp, "bench.py")
         open(script, "w").write(f"CFG = {cfg!r}\n" + YADE_SCRIPT)
         try:
+            from rockfill.dem.kernels._jit import child_env
+
+            # YADE's own OpenMP defaults (it spins), not the wait policy rockfill set for its workers
             out = subprocess.run([exe, "-j", str(threads), "-n", "-x", script], capture_output=True, text=True,
-                                 timeout=1800)
+                                 timeout=1800, env=child_env())
         except subprocess.TimeoutExpired:
             return None
         for line in out.stdout.splitlines():
@@ -283,12 +286,19 @@ def main(argv=None):
     ap.add_argument("--threads", default="1,2")
     ap.add_argument("--laws", default="linear,hertz")
     ap.add_argument("--no-yade", action="store_true")
+    ap.add_argument("--spin", action="store_true",
+                    help="rockfill's OpenMP workers spin before they sleep (ROCKFILL_OMP_SPIN=1, for a machine "
+                         "given over to the run; YADE's OpenMP spins by default)")
     ap.add_argument("--repeat", type=int, default=1, help="best of this many timed runs")
     ap.add_argument("--scenes", default="fcc,random", help="fcc (jittered lattice), random (porosity 0.38)")
     ap.add_argument("--random-big", action="store_true", help="build the random pack for N > 50 000 too")
     ap.add_argument("--no-sort", action="store_true",
                     help="keep the packs' row order (default: Morton order, Scene.sort_spatially, for both codes)")
     a = ap.parse_args(argv)
+    if a.spin:
+        if "rockfill" in sys.modules:
+            raise SystemExit("--spin must be set before rockfill is imported")
+        os.environ["ROCKFILL_OMP_SPIN"] = "1"
     n = a.n or (100_000 if a.big else 10_000)
     steps = a.steps or (200 if n > 50_000 else 1000)
     import numba
@@ -320,7 +330,9 @@ def main(argv=None):
                               f"{cpu / 1e6:8.2f} {'-':>8}  ratio rockfill/yade = "
                               f"{r['contact_updates'] / y['contact_updates']:.1f} wall, "
                               f"{r['cpu_contact_updates'] / cpu:.1f} CPU", flush=True)
-    print(f"numba threading layer: {numba.threading_layer()}; load average at the end {os.getloadavg()[0]:.2f}")
+    wait = ", ".join(f"{k}={os.environ[k]}" for k in ("OMP_WAIT_POLICY", "GOMP_SPINCOUNT") if k in os.environ)
+    print(f"numba threading layer: {numba.threading_layer()} ({wait or 'library defaults'}); YADE with its own "
+          f"OpenMP defaults; load average at the end {os.getloadavg()[0]:.2f}")
 
 
 if __name__ == "__main__":

@@ -48,8 +48,15 @@ def yade_speed(cfg, steps, threads):
         inp.write_text(json.dumps(yade_input(cfg, steps)))
         subprocess.run([shutil.which("yade"), "-n", f"-j{threads}", "-x",
                         str(ROOT / "validation" / "yade_crushing_script.py"), str(inp), str(out)],
-                       check=True, capture_output=True, timeout=3600)
+                       check=True, capture_output=True, timeout=3600, env=child_env())
         return json.loads(out.read_text())["it_per_s"]
+
+
+def child_env():
+    # YADE's own OpenMP defaults (it spins), not the wait policy rockfill set for its workers
+    from rockfill.dem.kernels._jit import child_env as env
+
+    return env()
 
 
 def main(argv=None):
@@ -60,7 +67,14 @@ def main(argv=None):
     ap.add_argument("--repeat", type=int, default=2)
     ap.add_argument("--full", action="store_true", help="also time rockfill's complete run")
     ap.add_argument("--no-yade", action="store_true", help="time rockfill only")
+    ap.add_argument("--spin", action="store_true",
+                    help="rockfill's OpenMP workers spin before they sleep (ROCKFILL_OMP_SPIN=1, for a machine "
+                         "given over to the run; YADE's OpenMP spins by default)")
     args = ap.parse_args(argv)
+    if args.spin:
+        if "rockfill" in sys.modules:
+            raise SystemExit("--spin must be set before rockfill is imported")
+        os.environ["ROCKFILL_OMP_SPIN"] = "1"
     from yade_single_crushing import make_config
 
     from rockfill.experiments.single_crushing import SingleParticleCrushingTest

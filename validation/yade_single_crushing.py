@@ -60,8 +60,11 @@ def run_yade(cfg, steps, threads, out: Path):
         raise SystemExit("YADE not found (apt-get install -y yade)")
     inp, res = out / "yade_in.json", out / "yade_out.json"
     inp.write_text(json.dumps(yade_input(cfg, steps)))
+    from rockfill.dem.kernels._jit import child_env
+
+    # YADE's own OpenMP defaults, not the wait policy rockfill set for its workers
     subprocess.run([exe, "-n", f"-j{threads}", "-x", str(YADE_SCRIPT), str(inp), str(res)], check=True,
-                   capture_output=True, timeout=7200)
+                   capture_output=True, timeout=7200, env=child_env())
     return json.loads(res.read_text())
 
 

@@ -157,8 +157,7 @@ class Bonds:
         self.law = law
         self.list = blist
         self._n = scene.particles.n
-        ptr, ent = KD.build_csr(blist.i, blist.j, self._n, True)
-        self._csr = (ptr, ent)
+        self._order = None  # (scene slab labels it was made for, order, starts)
         self._excluded = None
         self._update_excluded()
 
@@ -197,11 +196,19 @@ class Bonds:
         b.j = c
         for f in fields(b):
             setattr(b, f.name, np.ascontiguousarray(getattr(b, f.name)[order]))
-        self._csr = KD.build_csr(b.i, b.j, self._n, True)
+        self._order = None
         self._update_excluded()
         return order
 
     # -- per step
+    def _sum_order(self, scene):
+        """The bonds' order of summation, on the scene's slabs (remade when the scene remade them)."""
+        label = scene._slab_label
+        if self._order is None or self._order[0] is not label:
+            b = self.list
+            self._order = (label, *KF.slab_order(label, b.i, b.j, scene.slabs))
+        return self._order[1], self._order[2]
+
     def __call__(self, scene):
         p, b = scene.particles, self.list
         if p.n != self._n:
@@ -210,12 +217,14 @@ class Bonds:
         args = (self.law, p.pos, p.vel, p.angvel, p.radius, b.i, b.j, b.state, b.fresh, b.kn, b.ks, b.tan_phi,
                 b.fn_max, b.fs_max, b.init_delta, b.normal, b.fs, b.fn, b.force, b.cpoint, b.delta,
                 b.break_step, b.break_mode, b.break_pos, b.break_time, scene.step_count, scene.time, scene.dt)
+        order, starts = self._sum_order(scene)
         if numba.get_num_threads() == 1:
-            gone = KB.bond_forces_scatter(*args, p.force, p.torque)
+            gone = KB.bond_forces_scatter(*args, order, p.force, p.torque)
         else:
-            gone = KB.bond_forces(*args)
-            ptr, ent = self._csr
-            KF.gather_forces(ptr, ent, b.force, b.cpoint, p.pos, p.force, p.torque, True)
+            # joining bonds on this thread, then one launch for the slabs: the same sums in
+            # the same order as the serial kernel
+            gone = KB.bond_forces_scatter(*args, order[:starts[1]], p.force, p.torque)
+            gone += KB.bond_forces_slabs(*args, order, starts, p.force, p.torque)
         if gone:
             # erased pairs go back to contact detection at the next step
             self._update_excluded()

@@ -88,7 +88,13 @@ class Scene:
     threads : int, optional
         Numba threads for the run; default 1 below ``SERIAL_BELOW`` spheres (thread
         start-up costs more than it saves there), else numba's current setting.
-        Results do not depend on it.
+        Results do not depend on it (for a given ``slabs``).
+    slabs : int, optional
+        Number of slabs the spheres are cut into for the parallel force sum (one thread
+        per slab; the contacts joining two slabs are summed first, on one thread). It sets
+        the order in which contact forces are added, hence the round-off: runs with the
+        same ``slabs`` are bit-identical on any thread count. Default
+        ``numba.config.NUMBA_NUM_THREADS`` (the machine's cores unless that variable is set).
     runaway_factor : float
         Stop (``SimulationError``) when the kinetic energy exceeds this factor times the
         energy scale of the previous check (every ``check_every`` steps).
@@ -99,7 +105,7 @@ class Scene:
 
     def __init__(self, materials, law=None, *, gravity=(0.0, 0.0, 0.0), damping=0.0, dt=None, dt_safety=0.3,
                  skin=None, skin_factor=0.3, check_timestep=True, runaway_factor=1e4, check_every=100,
-                 threads=None, track_orientation=False):
+                 threads=None, track_orientation=False, slabs=None):
         mats = list(materials) if not isinstance(materials, Material) else [materials]
         if not mats or not all(isinstance(m, Material) for m in mats):
             raise InputError("need at least one Material", source="Scene", field="materials", value=materials)
@@ -125,6 +131,10 @@ class Scene:
         self.runaway_factor = _num(runaway_factor, "Scene", "runaway_factor", positive=True)
         self.check_every = int(check_every)
         self.threads = threads
+        nsl = numba.config.NUMBA_NUM_THREADS if slabs is None else slabs
+        if not (isinstance(nsl, (int, np.integer)) and not isinstance(nsl, bool) and nsl >= 1):
+            raise InputError("must be an integer >= 1", source="Scene", field="slabs", value=slabs)
+        self.slabs = int(nsl)
         self.track_orientation = bool(track_orientation)
         self.particles = Particles.empty()
         self.walls: list[Wall] = []
@@ -142,7 +152,8 @@ class Scene:
         self._next_id = 0
         self._ref_pos = np.zeros((0, 3))
         self._need_rebuild = True
-        self._csr = None
+        self._sum_order = None
+        self._slab_label = None
         self._integ = np.zeros(3)
         self._energy_scale = -1.0
         self._wall_k = np.zeros(0)
@@ -263,7 +274,8 @@ class Scene:
         if self.bonds is not None:
             self.bonds.permute(old_to_new)
         self._need_rebuild = True
-        self._csr = None
+        self._sum_order = None
+        self._slab_label = None
         return perm
 
     def _bodies_changed(self):
@@ -307,8 +319,8 @@ class Scene:
 
         ``k(scene)`` is called every step after the contact forces have been summed into
         ``scene.particles.force``/``torque`` and may add its own forces there (typically
-        a per-bond kernel followed by :func:`~rockfill.dem.kernels.forces.gather_forces`
-        with ``accumulate=True``).
+        a per-bond kernel that adds each bond's force to its balls, as
+        :class:`~rockfill.dem.bonds.Bonds` does on the scene's slabs).
         """
         self.force_kernels.append(k)
 
@@ -360,7 +372,8 @@ class Scene:
         # so that the detection temporaries and the new list fit (1 M spheres in 2 GB)
         self.pairs.drop_derived()
         self.wall_pairs.drop_derived()
-        self._csr = None
+        self._sum_order = None
+        self._slab_label = None
         i, j = self.detector.pairs(p.pos, p.radius)
         for f in self.pair_filters:
             keep = f(self, i, j)
@@ -374,42 +387,37 @@ class Scene:
         nw = max(1, w.kind.shape[0])
         carry_history(self.wall_pairs, nw, neww, nw)
         self.wall_pairs = neww
-        self._make_csr()
         self._ref_pos = p.pos.copy()
+        self._make_sum_order()
         w.ref_point[:] = w.point
         self._need_rebuild = False
 
-    def _make_csr(self):
-        n = self.particles.n
-        pp, pe = KD.build_csr(self.pairs.i, self.pairs.j, n, True)
-        wp, we = KD.build_csr(self.wall_pairs.i, self.wall_pairs.j, n, False)
-        self._csr = (pp, pe, wp, we)
+    def _make_sum_order(self):
+        # slabs from the positions of the last rebuild (kept in checkpoints), so that a
+        # resumed run sums in the same order
+        self._slab_label = KF.slab_labels(self._ref_pos, self.slabs)
+        self._sum_order = KF.slab_order(self._slab_label, self.pairs.i, self.pairs.j, self.slabs)
 
     def _forces(self, dt):
         p, c, wc, w = self.particles, self.pairs, self.wall_pairs, self.wall_arrays
         if self._serial is None:
             self._serial = numba.get_num_threads() == 1
+        order, starts = self._sum_order
+        args = (self.law, p.pos, p.vel, p.angvel, p.radius, p.mass, p.material, self._mats, c.i, c.j, c.real,
+                c.params, c.delta, c.normal, c.cpoint, c.fn, c.fs_el, c.force, dt, order)
         if self._serial:
-            # fused serial path: same sums in the same order as the gather path
-            KF.pair_forces_scatter(self.law, p.pos, p.vel, p.angvel, p.radius, p.mass, p.material, self._mats,
-                                   c.i, c.j, c.real, c.params, c.delta, c.normal, c.cpoint, c.fn, c.fs_el,
-                                   c.force, dt, p.force, p.torque)
-            if wc.m:
-                KF.wall_forces_scatter(self.law, p.pos, p.vel, p.angvel, p.radius, p.mass, p.material,
-                                       self._mats, w.kind, w.point, w.axis, w.radius, w.length, w.velocity,
-                                       w.material, wc.i, wc.j, wc.real, wc.params, wc.delta, wc.normal,
-                                       wc.cpoint, wc.fn, wc.fs_el, wc.force, dt, p.force, p.torque)
+            KF.pair_forces_scatter(*args, p.force, p.torque)
         else:
-            KF.pair_forces(self.law, p.pos, p.vel, p.angvel, p.radius, p.mass, p.material, self._mats, c.i, c.j,
-                           c.real, c.params, c.delta, c.normal, c.cpoint, c.fn, c.fs_el, c.force, dt)
-            if wc.m:
-                KF.wall_forces(self.law, p.pos, p.vel, p.angvel, p.radius, p.mass, p.material, self._mats,
-                               w.kind, w.point, w.axis, w.radius, w.length, w.velocity, w.material, wc.i, wc.j,
-                               wc.real, wc.params, wc.delta, wc.normal, wc.cpoint, wc.fn, wc.fs_el,
-                               wc.force, dt)
-            # both sums in one launch (~40 µs of CPU each on two threads with workqueue)
-            pp, pe, wp, we = self._csr
-            KF.gather_contacts(pp, pe, c.force, c.cpoint, wp, we, wc.force, wc.cpoint, p.pos, p.force, p.torque)
+            # joining contacts on this thread, then one launch for the slabs: the same sums
+            # in the same order as the serial kernel
+            KF.pair_forces_scatter(*args[:-1], order[:starts[1]], p.force, p.torque)
+            KF.pair_forces_slabs(*args, starts, p.force, p.torque)
+        if wc.m:
+            # few (boundary spheres): serial on any thread count
+            KF.wall_forces_scatter(self.law, p.pos, p.vel, p.angvel, p.radius, p.mass, p.material, self._mats,
+                                   w.kind, w.point, w.axis, w.radius, w.length, w.velocity, w.material, wc.i,
+                                   wc.j, wc.real, wc.params, wc.delta, wc.normal, wc.cpoint, wc.fn, wc.fs_el,
+                                   wc.force, dt, p.force, p.torque)
         for k in self.force_kernels:
             k(self)
         if w.kind.shape[0]:
@@ -505,7 +513,7 @@ class Scene:
         numba.set_num_threads(min(int(nthr), numba.config.NUMBA_NUM_THREADS))
         self._serial = numba.get_num_threads() == 1
         if self._energy_scale < 0:
-            self._need_rebuild = self._need_rebuild or self._csr is None
+            self._need_rebuild = self._need_rebuild or self._sum_order is None
         try:
             while limit is None or done < limit:
                 if until is not None and until(self):

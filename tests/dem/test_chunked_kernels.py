@@ -184,7 +184,7 @@ def test_chunked_pair_loop_bit_identical_to_one_pass():
         for step in range(4):  # contacts open and close, history rotates and slips
             p = pos + step * 2e-4 * vel
             KF.pair_forces_scatter(law, p, vel, w, rad, mass, mat, mats, c.i, c.j, c.real, c.params, c.delta,
-                                   c.normal, c.cpoint, c.fn, c.fs_el, c.force, 1e-4, fa, ta)
+                                   c.normal, c.cpoint, c.fn, c.fs_el, c.force, 1e-4, np.arange(c.m), fa, ta)
             _pair_reference(law, p, vel, w, rad, mass, mat, mats, ref.i, ref.j, ref.real, ref.params, ref.delta,
                             ref.normal, ref.cpoint, ref.fn, ref.fs_el, ref.force, 1e-4, fb, tb)
     finally:
@@ -229,7 +229,7 @@ def test_chunked_bond_loop_bit_identical_to_one_pass():
             gone_a += KB.bond_forces_scatter(law, p, vel, w, rad, i, j, a["state"], a["fresh"], kn, ks, a["tanphi"],
                                              fn_max, fs_max, a["init_delta"], a["normal"], a["fs"], a["fn"],
                                              a["force"], a["cpoint"], a["delta"], np.zeros(k, np.int64), a["mode"],
-                                             np.zeros((k, 3)), np.zeros(k), step, 0.0, 1e-4, fa, ta)
+                                             np.zeros((k, 3)), np.zeros(k), step, 0.0, 1e-4, np.arange(k), fa, ta)
             gone_b += _bond_reference(law, p, vel, w, rad, i, j, b["state"], b["fresh"], kn, ks, b["tanphi"],
                                       fn_max, fs_max, b["init_delta"], b["normal"], b["fs"], b["fn"], b["force"],
                                       b["cpoint"], b["delta"], b["mode"], 1e-4, fb, tb)

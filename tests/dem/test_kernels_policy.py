@@ -44,3 +44,31 @@ def test_one_and_two_threads_bit_identical(law):
         assert getattr(a.particles, name).tobytes() == getattr(b.particles, name).tobytes(), name
     assert a.pairs.fs_el.tobytes() == b.pairs.fs_el.tobytes()
     assert a.contacts.fn.size > 100 and np.any(a.pairs.fs_el != 0)
+
+
+@pytest.mark.skipif(numba.config.NUMBA_NUM_THREADS < 2, reason="needs 2 threads")
+def test_bonded_pack_one_and_two_threads_bit_identical():
+    # bonds and contacts on three slabs (joining ones summed first), some bonds broken
+    from rockfill.dem.bonds import attach_bonds
+    from rockfill.dem.laws.jcfpm import JCFPMLaw
+
+    runs = []
+    for thr in (1, 2):
+        pos, rad = lattice_spheres(6, 0.002, 0.00101, 0.005, seed=3)
+        s = Scene([Material(1e8, 0.3, 2600.0, friction_angle=0.5)], LinearLaw(), damping=0.2, threads=thr, slabs=3)
+        # random velocities stretch and shear the bonds
+        s.add_spheres(pos, rad, vel=np.random.default_rng(4).normal(0.0, 0.2, pos.shape))
+        b = attach_bonds(s, JCFPMLaw(2e4, 2e5, 0.5, 0.3), gamma_int=1.01)
+        box_walls(s, 0.012)
+        s.set_wall_velocity(5, (0.0, 0.0, -0.5))
+        s.run(1500)
+        runs.append((s, b))
+    (a, ba), (c, bc) = runs
+    starts = ba._order[2]
+    assert a.slabs == c.slabs == 3 and 0 < starts[1] < ba.list.k / 2  # some bonds join two slabs
+    for name in ("pos", "vel", "angvel", "force", "torque"):
+        assert getattr(a.particles, name).tobytes() == getattr(c.particles, name).tobytes(), name
+    assert ba.list.fs.tobytes() == bc.list.fs.tobytes()
+    assert 0 < (ba.list.break_mode > 0).sum() < ba.list.k, "some bonds break, not all"
+    assert a.pairs.real.sum() > 0  # broken bonds became contacts, on the slabs too
+    assert np.array_equal(ba.list.break_step, bc.list.break_step)

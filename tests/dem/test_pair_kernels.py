@@ -26,9 +26,10 @@ def _setup(seed=3, n=1500):
     return rng, pos, rad, c, mats
 
 
-def _call_scatter(law, pos, vel, w, rad, mass, c, mats, dt, f, t):
+def _call_scatter(law, pos, vel, w, rad, mass, c, mats, dt, f, t, order=None):
+    order = np.arange(c.m) if order is None else order
     KF.pair_forces_scatter(law, pos, vel, w, rad, mass, np.zeros(len(rad), np.int64), mats, c.i, c.j, c.real,
-                           c.params, c.delta, c.normal, c.cpoint, c.fn, c.fs_el, c.force, dt, f, t)
+                           c.params, c.delta, c.normal, c.cpoint, c.fn, c.fs_el, c.force, dt, order, f, t)
 
 
 def test_fresh_contacts_match_numpy_reference():
@@ -72,31 +73,42 @@ def test_fresh_contacts_match_numpy_reference():
     assert np.abs(t).max() < 1e-12 * scale * rad.max()
 
 
-@pytest.mark.parametrize("threads", [1, 2])
-def test_scatter_and_gather_paths_bit_identical_with_history(threads):
+@pytest.mark.parametrize("threads,nslab", [(1, 2), (2, 2), (2, 3)])
+def test_slab_kernel_bit_identical_to_serial_with_history(threads, nslab):
     rng, pos, rad, c, mats = _setup(seed=5)
     n = len(rad)
     vel = rng.normal(0, 0.02, (n, 3))
     w = rng.normal(0, 5.0, (n, 3))
     mass = 2600 * 4 / 3 * np.pi * rad ** 3
     law = LinearLaw(beta_n=0.1, beta_s=0.1)
+    order, starts = KF.slab_order(KF.slab_labels(pos, nslab), c.i, c.j, nslab)
+    # a permutation: joining contacts first, then each slab's, each group in contact order
+    assert np.array_equal(np.sort(order), np.arange(c.m)) and starts[0] == 0 and starts[-1] == c.m
+    assert all(np.all(np.diff(order[starts[k]:starts[k + 1]]) > 0) for k in range(nslab + 1))
+    assert 0 < starts[1] < c.m / 2  # slabs are compact: a minority of contacts joins two
     a = ContactList(**{k: v.copy() for k, v in c.arrays().items()})
-    fa, ta = np.zeros((n, 3)), np.zeros((n, 3))
-    fb, tb = np.zeros((n, 3)), np.zeros((n, 3))
-    ptr, ent = KD.build_csr(c.i, c.j, n, True)
+    ref = ContactList(**{k: v.copy() for k, v in c.arrays().items()})
+    fa, ta, fb, tb, fr, tr = (np.zeros((n, 3)) for _ in range(6))
     old = numba.get_num_threads()
     try:
         for step in range(3):  # steps 2 and 3 rotate and cap the shear history
             p = pos + step * 1e-5 * vel
             numba.set_num_threads(1)
-            _call_scatter(law, p, vel, w, rad, mass, a, mats, 1e-5, fa, ta)
+            _call_scatter(law, p, vel, w, rad, mass, a, mats, 1e-5, fa, ta, order)
+            _call_scatter(law, p, vel, w, rad, mass, ref, mats, 1e-5, fr, tr)
             numba.set_num_threads(min(threads, numba.config.NUMBA_NUM_THREADS))
-            KF.pair_forces(law, p, vel, w, rad, mass, np.zeros(n, np.int64), mats, c.i, c.j, c.real, c.params,
-                           c.delta, c.normal, c.cpoint, c.fn, c.fs_el, c.force, 1e-5)
-            KF.gather_forces(ptr, ent, c.force, c.cpoint, p, fb, tb, False)
+            _call_scatter(law, p, vel, w, rad, mass, c, mats, 1e-5, fb, tb, order[:starts[1]])
+            KF.pair_forces_slabs(law, p, vel, w, rad, mass, np.zeros(n, np.int64), mats, c.i, c.j, c.real,
+                                 c.params, c.delta, c.normal, c.cpoint, c.fn, c.fs_el, c.force, 1e-5, order, starts,
+                                 fb, tb)
     finally:
         numba.set_num_threads(old)
     assert np.any(c.fs_el != 0) and np.any(tb != 0)
     for name in ("real", "params", "delta", "normal", "cpoint", "fn", "fs_el", "force"):
         assert getattr(a, name).tobytes() == getattr(c, name).tobytes(), name
+        # per-contact results do not depend on the order at all
+        assert getattr(ref, name).tobytes() == getattr(c, name).tobytes(), name
     assert fa.tobytes() == fb.tobytes() and ta.tobytes() == tb.tobytes()
+    # another order changes the sums by round-off only
+    scale = np.abs(fr).max()
+    np.testing.assert_allclose(fb, fr, rtol=0, atol=1e-13 * scale)

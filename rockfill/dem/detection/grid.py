@@ -48,13 +48,9 @@ def carry_history(old: ContactList, old_nj: int, new: ContactList, new_nj: int) 
     """Copy the history of pairs present in both lists (matched by the key ``i·n_j + j``)."""
     if old.m == 0 or new.m == 0:
         return
-    idx = K.match_keys(old.i * old_nj + old.j, new.i * new_nj + new.j)
-    has = idx >= 0
-    if not has.any():
-        return
-    src = idx[has]
-    for name in new.history_fields():
-        getattr(new, name)[has] = getattr(old, name)[src]
+    # the fields of ContactList.history_fields(), in one compiled merge pass
+    K.carry_contact_history(old.i, old.j, old_nj, new.i, new.j, new_nj, old.real, old.params, old.normal, old.fs_el,
+                            new.real, new.params, new.normal, new.fs_el)
 
 
 def remap_contacts(c: ContactList, old_to_new: np.ndarray, map_j: bool) -> ContactList:

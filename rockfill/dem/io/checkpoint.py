@@ -2,8 +2,9 @@
 
 Everything the next step reads is stored: sphere arrays (half-step velocities included),
 both contact lists with their history, the Verlet reference positions, the detector's
-cell size and counters, wall positions/velocities, step, time and dt. The CSR indices are
-rebuilt from the stored lists, deterministically. Recorders and extra force kernels are
+cell size and counters, wall positions/velocities, step, time, dt and the number of slabs
+of the force sum. The contact order of the force sum is rebuilt from the stored lists and
+reference positions, deterministically. Recorders and extra force kernels are
 Python callables and are not stored; add them again after loading.
 The file is written to a temporary name and moved into place with :func:`os.replace`,
 so a crash never leaves a half-written checkpoint.
@@ -44,7 +45,8 @@ def _meta(scene) -> dict:
         scene=dict(gravity=scene.gravity.tolist(), damping=scene.damping, dt_fixed=scene._dt_fixed,
                    dt=scene._dt, dt_safety=scene.dt_safety, skin=scene._skin, skin_factor=scene.skin_factor,
                    check_timestep=scene.check_timestep, runaway_factor=scene.runaway_factor,
-                   check_every=scene.check_every, track_orientation=scene.track_orientation, step=scene.step_count, time=scene.time,
+                   check_every=scene.check_every, track_orientation=scene.track_orientation, slabs=scene.slabs,
+                   step=scene.step_count, time=scene.time,
                    next_id=scene._next_id, need_rebuild=scene._need_rebuild, energy_scale=scene._energy_scale,
                    detector=None if scene.detector is None else scene.detector.state()),
     )
@@ -99,7 +101,9 @@ def load_checkpoint(path):
                   damping=s["damping"], dt=s["dt_fixed"], dt_safety=s["dt_safety"], skin=s["skin"],
                   skin_factor=s["skin_factor"], check_timestep=s["check_timestep"],
                   runaway_factor=s["runaway_factor"], check_every=s["check_every"],
-                  track_orientation=s["track_orientation"])
+                  track_orientation=s["track_orientation"],
+                  # written before slabs existed: forces were summed in contact order, i.e. one slab
+                  slabs=s.get("slabs", 1))
     for w in meta["walls"]:
         servo = None if w["servo"] is None else Servo(**w["servo"])
         scene.walls.append(Wall(w["kind"], np.array(w["point"]), np.array(w["axis"]), w["radius"], w["length"],
@@ -138,4 +142,4 @@ def restore_state(scene, data, meta) -> None:
     scene._need_rebuild = bool(s["need_rebuild"])
     scene._energy_scale = float(s["energy_scale"])
     scene.detector = None if s["detector"] is None else GridDetector.from_state(s["detector"])
-    scene._make_csr()
+    scene._make_sum_order()

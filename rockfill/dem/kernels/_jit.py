@@ -46,10 +46,38 @@ if CACHE and not os.environ.get("NUMBA_CACHE_DIR"):
 # numba falls back to workqueue. GNU OpenMP is not fork-safe after a parallel region:
 # rockfill's Dask workers are spawned, not forked. OMP_WAIT_POLICY only takes effect if
 # no library loaded libgomp before rockfill.
+#
+# ROCKFILL_OMP_SPIN=1 is for a machine given over to one run: the workers spin for a
+# while (OMP_WAIT_POLICY=ACTIVE, GOMP_SPINCOUNT=30000) before they sleep, as YADE's
+# OpenMP does by default. Waking a sleeping worker costs ~60-120 µs here (a KVM guest),
+# which on two threads ate a third of the gain of the parallel force kernel: the 10k
+# benchmark packs run 1.6x faster on two threads than on one with spinning, 1.2x
+# passive. But a spinning worker steals the core of any other job: with one busy
+# process beside it, a two-thread step took 3.1 ms spinning against 1.8 ms passive.
+_SPIN = os.environ.get("ROCKFILL_OMP_SPIN", "0") == "1"
+#: environment variables rockfill set itself (removed by :func:`child_env`)
+SET_HERE: dict = {}
 if not os.environ.get("NUMBA_THREADING_LAYER"):
-    os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
+    wanted = dict(OMP_WAIT_POLICY="ACTIVE", GOMP_SPINCOUNT="30000") if _SPIN else dict(OMP_WAIT_POLICY="PASSIVE")
+    if not any(k in os.environ for k in ("OMP_WAIT_POLICY", "GOMP_SPINCOUNT")):
+        for k, v in wanted.items():
+            os.environ[k] = v
+            SET_HERE[k] = v
     numba.config.THREADING_LAYER_PRIORITY = ["omp", "workqueue", "tbb"]
     numba.config.THREADING_LAYER = "default"
+
+
+def child_env() -> dict:
+    """``os.environ`` without the variables rockfill set for its own OpenMP workers.
+
+    For other programs started from a rockfill process (YADE in the benchmarks), so that
+    they run with their own defaults, not with rockfill's wait policy.
+    """
+    env = dict(os.environ)
+    for k, v in SET_HERE.items():
+        if env.get(k) == v:
+            del env[k]
+    return env
 
 # fastmath stays off: it would let LLVM drop the NaN checks the run relies on to stop
 # an unstable simulation, and reorder sums between builds.

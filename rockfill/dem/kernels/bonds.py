@@ -3,10 +3,12 @@
 Same geometry as the sphere–sphere loop of :mod:`rockfill.dem.kernels.forces` (normal,
 overlap, rotation of the shear history, relative velocity with YADE's
 ``avoidGranularRatcheting``, contact point at ``R_i − δ/2``), so a bond and a plain
-contact of the same pair see the same kinematics. Each bond writes only its own row
-(force on ``j``, contact point, break record), so the loop is parallel and the per-sphere
-sums go through :func:`~rockfill.dem.kernels.forces.gather_forces` with the bond CSR index;
-the serial variant scatters in the same order.
+contact of the same pair see the same kinematics. Each bond writes its own row (force on
+``j``, contact point, break record) and adds its force to its two balls at once; on
+several threads the balls are cut into slabs (one per thread) and the bonds joining two
+slabs go first, on one thread, as for the contacts
+(:func:`~rockfill.dem.kernels.forces.pair_forces_slabs`): the same sums in the same order
+on any thread count.
 """
 
 from __future__ import annotations
@@ -36,9 +38,9 @@ _NK = 10
 
 
 @inline
-def _bond_range(law, lo, hi, pos, vel, angvel, radius, bi, bj, state, fresh, stiff, tanphi, init_delta, normal, fs,
+def _bond_range(law, lo, hi, pos, vel, angvel, radius, ends, state, fresh, stiff, tanphi, init_delta, normal, fs,
                 fn_a, force, cpoint, delta_a, bstep, bmode, bpos, btime, clock, scatter, out_f, out_t, gone, scr):
-    """Bonds ``lo .. hi-1`` for one step (flat arrays); counts the bonds erased in ``gone[slot]``.
+    """Bonds ``order[lo:hi]`` for one step (flat arrays); counts the bonds erased in ``gone[slot]``.
 
     Three passes per chunk of :data:`BOND_CHUNK` bonds: (1) gather the two balls' data and
     the bond's history into contiguous rows of ``scr`` (flat, ``(_NG + _NK) * BOND_CHUNK``);
@@ -52,14 +54,15 @@ def _bond_range(law, lo, hi, pos, vel, angvel, radius, bi, bj, state, fresh, sti
     The loops are inside the helper, so the arrays are handed over once per range: a
     per-bond call of an inlined helper with ~25 array arguments pays reference counting
     at every bond in a serial kernel (5x slower, measured on the pair loop).
-    ``stiff = (kn, ks, fn_max, fs_max)``, ``clock = (step, time, dt, slot)``: read-only tuples,
+    ``ends = (bi, bj, order)``, ``stiff = (kn, ks, fn_max, fs_max)``, ``clock = (step, time, dt, slot)``: read-only tuples,
     because a call with more than 30 arguments compiles to ``f(*args)``, which numba cannot
     inline (and an array written through a tuple lost its writes inside ``prange``). With
     ``scatter`` the force and its torques are added to ``out_f``, ``out_t`` (flat) at once,
-    from registers, in the order of :func:`~rockfill.dem.kernels.forces.gather_forces`.
+    from registers (:func:`~rockfill.dem.kernels.forces._add_flat`).
     """
     kn, ks, fn_max, fs_max = stiff
     step, time, dt, slot = clock
+    bi, bj, order = ends
     W = _U(BOND_CHUNK)
     g = scr  # gathered rows 0 .. _NG-1, kinematics rows _NG .. _NG+_NK-1
     K0 = _U(_NG) * W
@@ -68,7 +71,7 @@ def _bond_range(law, lo, hi, pos, vel, angvel, radius, bi, bj, state, fresh, sti
     for c0 in range(lo, hi, BOND_CHUNK):
         m = min(hi, c0 + BOND_CHUNK) - c0
         for k in range(m):
-            c = _U(c0 + k)
+            c = _U(order[c0 + k])
             q = _U(k)
             gather_pair(g, q, W, pos, vel, angvel, normal, fs, radius, _U(bi[c]), _U(bj[c]), _U3 * c)
             g[q + _U(PAIR_ROWS) * W] = ks[c]
@@ -96,7 +99,7 @@ def _bond_range(law, lo, hi, pos, vel, angvel, radius, bi, bj, state, fresh, sti
             g[K0 + q + _U(8) * W] = nz
             g[K0 + q + _U(9) * W] = delta
         for k in range(m):
-            c = _U(c0 + k)
+            c = _U(order[c0 + k])
             st = state[c]
             if st == GONE:
                 continue
@@ -157,16 +160,35 @@ def _bond_range(law, lo, hi, pos, vel, angvel, radius, bi, bj, state, fresh, sti
                 _add_flat(j, 1.0, gx, gy, gz, px, py, pz, pos, out_f, out_t)
 
 
-#: bonds per block of the parallel loop (fixed: results do not depend on the thread count)
-BOND_BLOCK = 1024
+@kernel
+def bond_forces_scatter(law, pos, vel, angvel, radius, bi, bj, state, fresh, kn, ks, tanphi, fn_max, fs_max,
+                        init_delta, normal, fs, fn_a, force, cpoint, delta_a, bstep, bmode, bpos, btime, step,
+                        time, dt, order, out_f, out_t):
+    """Forces of the bonds ``order`` (in that order), added to ``out_f``, ``out_t``; one thread.
+
+    ``force[c]`` is the force on ``bj[c]`` [N]. Returns the number of bonds erased this
+    step. A serial kernel: a parallel launch costs ~20 µs of CPU with the workqueue layer
+    even on one thread.
+    """
+    cnt = np.zeros(1, np.int64)
+    scr = np.empty((_NG + _NK) * BOND_CHUNK)
+    _bond_range(law, 0, order.shape[0], _flat(pos), _flat(vel), _flat(angvel), radius, (bi, bj, order), state,
+                fresh, (kn, ks, fn_max, fs_max), tanphi, init_delta, _flat(normal), _flat(fs), fn_a, _flat(force),
+                _flat(cpoint), delta_a, bstep, bmode, _flat(bpos), btime, (step, time, dt, 0), True,
+                _flat(out_f), _flat(out_t), cnt, scr)
+    return cnt[0]
 
 
 @pkernel
-def bond_forces(law, pos, vel, angvel, radius, bi, bj, state, fresh, kn, ks, tanphi, fn_max, fs_max,
-                init_delta, normal, fs, fn_a, force, cpoint, delta_a, bstep, bmode, bpos, btime, step, time, dt):
-    """Forces of all bonds (in parallel); returns the number of bonds erased this step.
+def bond_forces_slabs(law, pos, vel, angvel, radius, bi, bj, state, fresh, kn, ks, tanphi, fn_max, fs_max,
+                      init_delta, normal, fs, fn_a, force, cpoint, delta_a, bstep, bmode, bpos, btime, step, time,
+                      dt, order, starts, out_f, out_t):
+    """The bonds inside each slab (``order``, ``starts`` of :func:`~rockfill.dem.kernels.forces.slab_order`), one slab per thread.
 
-    ``force[c]`` is the force on ``bj[c]`` [N]; sum per sphere with ``gather_forces``.
+    As :func:`~rockfill.dem.kernels.forces.pair_forces_slabs`: call
+    :func:`bond_forces_scatter` on ``order[:starts[1]]`` (the bonds joining two slabs)
+    first; the sums are then bit-identical to :func:`bond_forces_scatter` over all of
+    ``order``. Returns the number of bonds erased by the slabs this step.
     """
     pos_ = _flat(pos)
     vel_ = _flat(vel)
@@ -176,31 +198,13 @@ def bond_forces(law, pos, vel, angvel, radius, bi, bj, state, fresh, kn, ks, tan
     frc_ = _flat(force)
     cpt_ = _flat(cpoint)
     bps_ = _flat(bpos)
-    k = bi.shape[0]
-    nblk = (k + BOND_BLOCK - 1) // BOND_BLOCK
-    cnt = np.zeros(nblk, np.int64)  # bonds erased per block
-    scr = np.empty((nblk, (_NG + _NK) * BOND_CHUNK))  # one scratch row per block
-    for b in prange(nblk):
-        lo = b * BOND_BLOCK
-        _bond_range(law, lo, min(k, lo + BOND_BLOCK), pos_, vel_, ang_, radius, bi, bj, state, fresh,
+    of_ = _flat(out_f)
+    ot_ = _flat(out_t)
+    ns = starts.shape[0] - 2
+    cnt = np.zeros(ns, np.int64)  # bonds erased per slab
+    scr = np.empty((ns, (_NG + _NK) * BOND_CHUNK))  # one scratch row per slab
+    for s in prange(ns):
+        _bond_range(law, starts[s + 1], starts[s + 2], pos_, vel_, ang_, radius, (bi, bj, order), state, fresh,
                     (kn, ks, fn_max, fs_max), tanphi, init_delta, nor_, fs_, fn_a, frc_, cpt_, delta_a, bstep,
-                    bmode, bps_, btime, (step, time, dt, b), False, pos_, pos_, cnt, scr[b])
+                    bmode, bps_, btime, (step, time, dt, s), True, of_, ot_, cnt, scr[s])
     return cnt.sum()
-
-
-@kernel
-def bond_forces_scatter(law, pos, vel, angvel, radius, bi, bj, state, fresh, kn, ks, tanphi, fn_max, fs_max,
-                        init_delta, normal, fs, fn_a, force, cpoint, delta_a, bstep, bmode, bpos, btime, step,
-                        time, dt, out_f, out_t):
-    """:func:`bond_forces` fused with the per-sphere sums (adds to ``out_f``, ``out_t``); one thread only.
-
-    A serial kernel: a parallel launch costs ~20 µs of CPU with the workqueue layer even
-    on one thread.
-    """
-    cnt = np.zeros(1, np.int64)
-    scr = np.empty((_NG + _NK) * BOND_CHUNK)
-    _bond_range(law, 0, bi.shape[0], _flat(pos), _flat(vel), _flat(angvel), radius, bi, bj, state, fresh,
-                (kn, ks, fn_max, fs_max), tanphi, init_delta, _flat(normal), _flat(fs), fn_a, _flat(force),
-                _flat(cpoint), delta_a, bstep, bmode, _flat(bpos), btime, (step, time, dt, 0), True,
-                _flat(out_f), _flat(out_t), cnt, scr)
-    return cnt[0]

@@ -255,25 +255,27 @@ def match_keys(old_key, new_key):
 
 
 @kernel
-def build_csr(ci, cj, n, two_sided):
-    """Per-sphere contact index (see :func:`rockfill.dem.kernels.forces.gather_forces`)."""
-    counts = np.zeros(n + 1, np.int64)
-    m = ci.shape[0]
-    for c in range(m):
-        counts[ci[c] + 1] += 1
-        if two_sided:
-            counts[cj[c] + 1] += 1
-    for p in range(n):
-        counts[p + 1] += counts[p]
-    ptr = counts.copy()
-    fillp = counts[:-1].copy()
-    ent = np.empty(ptr[-1], np.int64)
-    for c in range(m):
-        i = ci[c]
-        ent[fillp[i]] = -c - 1
-        fillp[i] += 1
-        if two_sided:
-            j = cj[c]
-            ent[fillp[j]] = c
-            fillp[j] += 1
-    return ptr, ent
+def carry_contact_history(oi, oj, onj, ni, nj, nnj, oreal, oparams, onormal, ofs, nreal, nparams, nnormal, nfs):
+    """Copy ``real``, ``params``, ``normal``, ``fs_el`` of the pairs found in both lists.
+
+    Pairs are matched by the key ``i·n_j + j`` (both lists sorted by it), in one merge pass
+    that copies as it goes; the NumPy version (keys, :func:`match_keys`, a boolean mask and
+    a fancy copy per field) cost 4 of the 17.6 ms of a rebuild of the 10k random pack.
+    Returns the number of pairs carried.
+    """
+    a = 0
+    na = oi.shape[0]
+    n = 0
+    for b in range(ni.shape[0]):
+        kb = ni[b] * nnj + nj[b]
+        while a < na and oi[a] * onj + oj[a] < kb:
+            a += 1
+        if a < na and oi[a] * onj + oj[a] == kb:
+            nreal[b] = oreal[a]
+            for k in range(oparams.shape[1]):
+                nparams[b, k] = oparams[a, k]
+            for k in range(3):
+                nnormal[b, k] = onormal[a, k]
+                nfs[b, k] = ofs[a, k]
+            n += 1
+    return n

@@ -1,10 +1,13 @@
 """Generic force loops: one per interaction family, the law chosen by the type of ``law``.
 
 Every loop writes per-contact results (normal, contact point, normal and shear force,
-total force on ``j``) into the contact arrays; :func:`gather_forces` then sums them per
-sphere through a CSR index, in a fixed order, so results do not depend on the thread
-count. A bond kernel (JCFPM) only needs to fill the same kind of per-pair arrays and be
-gathered with its own CSR index.
+total force on ``j``) into the contact arrays and adds each contact's force and torques to
+its two spheres at once (scatter). On several threads the spheres are cut into slabs, one
+per thread (:func:`slab_labels`, :func:`slab_order`): the contacts that join two slabs are
+summed first on one thread, then every slab in parallel, each thread writing only its own
+spheres' rows. Every sphere receives its contacts in the same order on any thread count,
+so results are bit-identical between 1 and N threads for a given number of slabs. A bond
+kernel (JCFPM) does the same with its own list.
 
 The sphere–sphere loops run in two passes per fixed block of candidates: a branch-free
 distance test that lists the candidates that touch (or stopped touching), then the force
@@ -17,9 +20,9 @@ scratch rows, SIMD kinematics, then the law contact by contact (see :func:`_pair
 bit-identical again, and 11-25 % more contact updates per CPU-second on the 10k FCC and
 random packs (one thread), pair kernel 319 -> ~275 µs a step on the Table IV.3 agglomerate.
 
-On one thread the engine calls serial kernels (``*_scatter``): a ``prange`` launch costs
-~20 µs of CPU with the workqueue layer even on one thread. Their per-contact loops sit
-inside the inlined ``_pair_range``/``_wall_range`` helpers, which take the arrays once
+On one thread the engine calls the serial kernels (``*_scatter``): a ``prange`` launch
+costs ~20 µs of CPU with the workqueue layer even on one thread. Their per-contact loops
+sit inside the inlined ``_pair_range``/``_wall_range`` helpers, which take the arrays once
 per block: a plain loop that calls an inlined helper with ~20 array arguments per contact
 pays reference counting at every contact (5x slower, measured).
 """
@@ -55,14 +58,15 @@ def _flat(a):
 
 
 @inline
-def _select_pairs(pos, radius, ci, cj, real, lo, hi, idx):
-    """Candidates of ``[lo, hi)`` that touch or did touch (to be cleared) into ``idx``.
+def _select_pairs(pos, radius, ci, cj, real, order, lo, hi, idx):
+    """Candidates ``order[lo:hi]`` that touch or did touch (to be cleared) into ``idx``.
 
     Branch-free: whether a candidate touches is a coin flip in a dense pack, and a
     mispredicted branch in front of the long force computation stalled the pair loop.
     """
     n = 0
-    for c in range(lo, hi):
+    for k in range(lo, hi):
+        c = order[k]
         i = _U(ci[c])
         j = _U(cj[c])
         i3 = _U3 * i
@@ -85,9 +89,9 @@ PAIR_SCRATCH = (_PG + _PK) * PAIR_CHUNK
 
 
 @inline
-def _pair_range(law, lo, hi, idx, pos, vel, angvel, radius, mass, material, mats, ci, cj, real, params,
+def _pair_range(law, order, lo, hi, idx, pos, vel, angvel, radius, mass, material, mats, ci, cj, real, params,
                 deltas, normal, cpoint, fn_a, fs_el, force, dt, scatter, out_f, out_t, scr):
-    """Sphere–sphere candidates ``lo .. hi-1`` (flat arrays): select the touching ones, then their forces.
+    """Sphere–sphere candidates ``order[lo:hi]`` (flat arrays): select the touching ones, then their forces.
 
     The force pass runs in chunks of :data:`PAIR_CHUNK` selected candidates and three
     loops, as the bond loop: gather the two spheres' data and the contact's history into
@@ -103,7 +107,7 @@ def _pair_range(law, lo, hi, idx, pos, vel, angvel, radius, mass, material, mats
     every contact in a serial kernel (5x slower, measured), which is why the serial path
     used to be a ``prange(1)`` (and paid a ~20 µs launch per step).
     """
-    n = _select_pairs(pos, radius, ci, cj, real, lo, hi, idx)
+    n = _select_pairs(pos, radius, ci, cj, real, order, lo, hi, idx)
     W = _U(PAIR_CHUNK)
     g = scr
     K0 = _U(_PG) * W
@@ -209,7 +213,7 @@ def _pair_range(law, lo, hi, idx, pos, vel, angvel, radius, mass, material, mats
 
 @inline
 def _add_flat(p, sign, fx, fy, fz, cx, cy, cz, pos, out_f, out_t):
-    # the same operations, in the same order, as gather_forces: results are bit-identical
+    # per body: force and the torque of its lever, added at once
     # a zero force adds nothing (the sums are never -0.0): no test, no branch
     gx = sign * fx
     gy = sign * fy
@@ -226,47 +230,20 @@ def _add_flat(p, sign, fx, fy, fz, cx, cy, cz, pos, out_f, out_t):
     out_t[q + _U2] += lx * gy - ly * gx
 
 
-@pkernel
-def pair_forces(law, pos, vel, angvel, radius, mass, material, mats, ci, cj, real, params,
-                deltas, normal, cpoint, fn_a, fs_el, force, dt):
-    """Sphere–sphere contact forces for all candidate pairs (ScGeom + law), in parallel.
-
-    Relative velocity as YADE's ``avoidGranularRatcheting``:
-    ``v = α(v_j - v_i) + ω_j × (-R_j n) - ω_i × (R_i n)``, ``α = (R_i+R_j)/|x_j - x_i|``.
-    Sum the results per sphere with :func:`gather_forces`.
-    """
-    m = ci.shape[0]
-    pos_ = _flat(pos)
-    vel_ = _flat(vel)
-    ang_ = _flat(angvel)
-    par_ = _flat(params)
-    nor_ = _flat(normal)
-    cpt_ = _flat(cpoint)
-    fs_ = _flat(fs_el)
-    frc_ = _flat(force)
-    nblk = (m + PAIR_BLOCK - 1) // PAIR_BLOCK
-    for b in prange(nblk):
-        lo = b * PAIR_BLOCK
-        hi = min(m, lo + PAIR_BLOCK)
-        idx = np.empty(hi - lo, np.int64)
-        scr = np.empty(PAIR_SCRATCH)
-        _pair_range(law, lo, hi, idx, pos_, vel_, ang_, radius, mass, material, mats, ci, cj, real, par_,
-                    deltas, nor_, cpt_, fn_a, fs_, frc_, dt, False, pos_, pos_, scr)
-
-
 @kernel
 def pair_forces_scatter(law, pos, vel, angvel, radius, mass, material, mats, ci, cj, real, params,
-                        deltas, normal, cpoint, fn_a, fs_el, force, dt, out_f, out_t):
-    """Serial :func:`pair_forces` fused with the per-sphere sums (overwrites ``out_f``, ``out_t``).
+                        deltas, normal, cpoint, fn_a, fs_el, force, dt, order, out_f, out_t):
+    """Sphere–sphere contact forces (ScGeom + law) summed onto the spheres, one thread.
 
-    Only for one thread (it scatters, so it races with several): it skips the gather pass
-    and gives bit-identical sums. A serial kernel: a ``prange`` launch costs ~20 µs of CPU
-    with the workqueue layer even on one thread; the per-contact loop sits inside
+    Overwrites ``out_f``, ``out_t`` with the sums over the candidates in the order
+    ``order`` (a permutation of the contacts, see :func:`slab_order`). Relative velocity
+    as YADE's ``avoidGranularRatcheting``: ``v = α(v_j - v_i) + ω_j × (-R_j n) - ω_i × (R_i n)``,
+    ``α = (R_i+R_j)/|x_j - x_i|``. A serial kernel: a ``prange`` launch costs ~20 µs of
+    CPU with the workqueue layer even on one thread; the per-contact loop sits inside
     :func:`_pair_range`, so it pays no reference counting.
     """
-    out_f[:] = 0.0
-    out_t[:] = 0.0
-    m = ci.shape[0]
+    _zero(out_f, out_t)
+    m = order.shape[0]
     pos_ = _flat(pos)
     vel_ = _flat(vel)
     ang_ = _flat(angvel)
@@ -277,14 +254,106 @@ def pair_forces_scatter(law, pos, vel, angvel, radius, mass, material, mats, ci,
     frc_ = _flat(force)
     of_ = _flat(out_f)
     ot_ = _flat(out_t)
-    nblk = (m + PAIR_BLOCK - 1) // PAIR_BLOCK
-    # one block at a time, in order: the sums must run in contact order
+    # one block at a time, in order: the sums must run in the order of ``order``
     idx = np.empty(PAIR_BLOCK, np.int64)
     scr = np.empty(PAIR_SCRATCH)
-    for b in range(nblk):
-        lo = b * PAIR_BLOCK
-        _pair_range(law, lo, min(m, lo + PAIR_BLOCK), idx, pos_, vel_, ang_, radius, mass, material, mats, ci, cj,
-                    real, par_, deltas, nor_, cpt_, fn_a, fs_, frc_, dt, True, of_, ot_, scr)
+    for lo in range(0, m, PAIR_BLOCK):
+        _pair_range(law, order, lo, min(m, lo + PAIR_BLOCK), idx, pos_, vel_, ang_, radius, mass, material, mats,
+                    ci, cj, real, par_, deltas, nor_, cpt_, fn_a, fs_, frc_, dt, True, of_, ot_, scr)
+
+
+@kernel
+def _zero(out_f, out_t):
+    of_ = _flat(out_f)
+    ot_ = _flat(out_t)
+    for k in range(of_.shape[0]):
+        of_[k] = 0.0
+        ot_[k] = 0.0
+
+
+@pkernel
+def pair_forces_slabs(law, pos, vel, angvel, radius, mass, material, mats, ci, cj, real, params,
+                      deltas, normal, cpoint, fn_a, fs_el, force, dt, order, starts, out_f, out_t):
+    """Add the forces of the contacts inside each slab to ``out_f``, ``out_t``: one slab per thread.
+
+    ``order`` lists the contacts that join two slabs first (``order[starts[0]:starts[1]]``),
+    then those inside slab ``s`` (``order[starts[s+1]:starts[s+2]]``), see :func:`slab_order`.
+    Call :func:`pair_forces_scatter` on ``order[:starts[1]]`` first (it zeroes the sums and
+    adds the joining contacts, on the calling thread). A slab's contacts touch only its own
+    spheres, so the threads scatter into disjoint rows without atomics, and every sphere
+    still receives its contacts in the order of ``order``: the sums are bit-identical to
+    :func:`pair_forces_scatter` over all of ``order``, whatever the thread count, for one
+    parallel launch a step (the per-contact stores plus a per-sphere gather it replaces
+    cost 1.5x the CPU of the scatter). The serial part is a separate call: serial loops
+    before a ``prange`` in one kernel made numba's parfor pass warn about variable scopes.
+    """
+    pos_ = _flat(pos)
+    vel_ = _flat(vel)
+    ang_ = _flat(angvel)
+    par_ = _flat(params)
+    nor_ = _flat(normal)
+    cpt_ = _flat(cpoint)
+    fs_ = _flat(fs_el)
+    frc_ = _flat(force)
+    of_ = _flat(out_f)
+    ot_ = _flat(out_t)
+    for s in prange(starts.shape[0] - 2):
+        idx = np.empty(PAIR_BLOCK, np.int64)
+        scr = np.empty(PAIR_SCRATCH)
+        end = starts[s + 2]
+        for lo in range(starts[s + 1], end, PAIR_BLOCK):
+            _pair_range(law, order, lo, min(end, lo + PAIR_BLOCK), idx, pos_, vel_, ang_, radius, mass,
+                        material, mats, ci, cj, real, par_, deltas, nor_, cpt_, fn_a, fs_, frc_, dt, True, of_,
+                        ot_, scr)
+
+
+def slab_labels(pos, nslab):
+    """Slab of each sphere (int64): ``nslab`` slabs of equal count along the axis of largest extent.
+
+    Equal counts balance the threads of :func:`pair_forces_slabs`; slabs (rather than rows)
+    keep the contacts that join two slabs, summed on one thread, to a surface: 2.5 % of the
+    candidates of the 10k benchmark packs cut in two. Any labelling is race-free; this one is
+    deterministic (the cuts are order statistics of the coordinates, ``np.partition``; ties
+    at a cut go to the lower slab). Plain NumPy, once per rebuild (~0.1 ms for 10k spheres).
+    """
+    pos = np.asarray(pos, float)
+    n = pos.shape[0]
+    if nslab <= 1 or n == 0:
+        return np.zeros(n, np.int64)
+    x = np.ascontiguousarray(pos[:, int(np.argmax(np.ptp(pos, axis=0)))])
+    kth = [(s * n) // nslab for s in range(1, nslab)]
+    cuts = np.partition(x, kth)[kth]
+    return np.searchsorted(cuts, x, side="left").astype(np.int64)
+
+
+@kernel
+def slab_order(label, ci, cj, nslab):
+    """Contact order for the slab kernels: ``(order, starts)``.
+
+    A contact (or bond) belongs to a slab when both its spheres do (``label``, from
+    :func:`slab_labels`), otherwise it joins two slabs. ``order`` lists the joining
+    contacts, then each slab's, each group in increasing contact index (the detector's
+    order, so the memory walk stays monotone); ``starts`` (``nslab + 2``) are the group
+    boundaries. With one slab ``order`` is ``0 .. m-1``.
+    """
+    m = ci.shape[0]
+    key = np.empty(m, np.int64)
+    counts = np.zeros(nslab + 2, np.int64)
+    for c in range(m):
+        a = label[ci[c]]
+        k = a + 1 if a == label[cj[c]] else 0
+        key[c] = k
+        counts[k + 1] += 1
+    for k in range(nslab + 1):
+        counts[k + 1] += counts[k]
+    starts = counts.copy()
+    fill = counts[:-1].copy()
+    order = np.empty(m, np.int64)
+    for c in range(m):
+        k = key[c]
+        order[fill[k]] = c
+        fill[k] += 1
+    return order, starts
 
 
 @inline
@@ -367,7 +436,7 @@ def _wall_range(law, lo, hi, pos, vel, angvel, radius, mass, material, mats, wal
         force[c, 1] = gy
         force[c, 2] = gz
         if scatter:
-            # the operations of gather_forces for the sphere (body i: -force); a zero
+            # the operations of _add_flat for the sphere (body i: -force); a zero
             # force adds nothing (the sums are never -0.0)
             lx = cx - pos[i, 0]
             ly = cy - pos[i, 1]
@@ -383,127 +452,17 @@ def _wall_range(law, lo, hi, pos, vel, angvel, radius, mass, material, mats, wal
             out_t[i, 2] += lx * hy - ly * hx
 
 
-#: wall candidates per block of the parallel loop
-WALL_BLOCK = 256
-
-
-@pkernel
-def wall_forces(law, pos, vel, angvel, radius, mass, material, mats, wkind, wpoint, waxis, wradius,
-                wlength, wvel, wmat, ci, cj, real, params, deltas, normal, cpoint, fn_a, fs_el,
-                force, dt):
-    """Sphere–wall contact forces; the wall is body ``j``, of infinite radius, not rotating."""
-    m = ci.shape[0]
-    for b in prange((m + WALL_BLOCK - 1) // WALL_BLOCK):
-        lo = b * WALL_BLOCK
-        _wall_range(law, lo, min(m, lo + WALL_BLOCK), pos, vel, angvel, radius, mass, material, mats,
-                    (wkind, wpoint, waxis, wradius, wlength, wvel, wmat), ci, cj, real, params, deltas, normal,
-                    cpoint, fn_a, fs_el, force, dt, False, pos, pos)
-
-
 @kernel
 def wall_forces_scatter(law, pos, vel, angvel, radius, mass, material, mats, wkind, wpoint, waxis, wradius,
                         wlength, wvel, wmat, ci, cj, real, params, deltas, normal, cpoint, fn_a, fs_el,
                         force, dt, out_f, out_t):
-    """:func:`wall_forces` fused with the sums (adds to ``out_f``, ``out_t``); one thread only (serial kernel)."""
+    """Sphere–wall contact forces added to ``out_f``, ``out_t`` (serial: walls touch few spheres).
+
+    The wall is body ``j``, of infinite radius, not rotating.
+    """
     _wall_range(law, 0, ci.shape[0], pos, vel, angvel, radius, mass, material, mats,
                 (wkind, wpoint, waxis, wradius, wlength, wvel, wmat), ci, cj, real, params, deltas, normal,
                 cpoint, fn_a, fs_el, force, dt, True, out_f, out_t)
-
-
-@inline
-def _gather_one(ptr, ent, frc_, cpt_, p, px, py, pz, fx, fy, fz, tx, ty, tz):
-    for k in range(ptr[p], ptr[p + 1]):
-        # branch-free: the side (i or j) and whether the candidate touches are coin
-        # flips; a zero force adds nothing (the sums are never -0.0), so no test
-        e = ent[k]
-        neg = e >> 63  # -1 where p is body i, else 0
-        c = _U3 * _U(e ^ neg)  # ~e = -e - 1
-        sign = 1.0 + 2.0 * neg
-        gx = sign * frc_[c]
-        gy = sign * frc_[c + _U1]
-        gz = sign * frc_[c + _U2]
-        lx = cpt_[c] - px
-        ly = cpt_[c + _U1] - py
-        lz = cpt_[c + _U2] - pz
-        fx += gx
-        fy += gy
-        fz += gz
-        tx += ly * gz - lz * gy
-        ty += lz * gx - lx * gz
-        tz += lx * gy - ly * gx
-    return fx, fy, fz, tx, ty, tz
-
-
-@pkernel
-def gather_contacts(ptr, ent, force, cpoint, wptr, went, wforce, wcpoint, pos, out_f, out_t):
-    """Two :func:`gather_forces` (sphere pairs, then walls) in one launch; the same sums in the same order."""
-    frc_ = _flat(force)
-    cpt_ = _flat(cpoint)
-    wfrc_ = _flat(wforce)
-    wcpt_ = _flat(wcpoint)
-    pos_ = _flat(pos)
-    of_ = _flat(out_f)
-    ot_ = _flat(out_t)
-    for p in prange(out_f.shape[0]):
-        q = _U3 * _U(p)
-        px = pos_[q]
-        py = pos_[q + _U1]
-        pz = pos_[q + _U2]
-        fx, fy, fz, tx, ty, tz = _gather_one(ptr, ent, frc_, cpt_, p, px, py, pz, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
-        fx, fy, fz, tx, ty, tz = _gather_one(wptr, went, wfrc_, wcpt_, p, px, py, pz, fx, fy, fz, tx, ty, tz)
-        of_[q] = fx
-        of_[q + _U1] = fy
-        of_[q + _U2] = fz
-        ot_[q] = tx
-        ot_[q + _U1] = ty
-        ot_[q + _U2] = tz
-
-
-@pkernel
-def gather_forces(ptr, ent, force, cpoint, pos, out_f, out_t, accumulate):
-    """Sum per-contact forces and their torques onto spheres.
-
-    ``ent[ptr[p]:ptr[p+1]]`` lists the contacts of sphere ``p``: ``c >= 0`` where ``p`` is
-    body ``j`` (force ``+force[c]``), ``-(c+1)`` where it is body ``i`` (``-force[c]``).
-    Torque ``(x_c - x_p) × f``.
-
-    Notes
-    -----
-    Branch-free per entry (the two tests it had, which side and whether the candidate
-    touches, were mispredicted about half of the time): 1000 -> 456 µs of CPU on the
-    10 976-sphere FCC scene (122 k entries), bit-identical sums.
-    """
-    frc_ = _flat(force)
-    cpt_ = _flat(cpoint)
-    pos_ = _flat(pos)
-    of_ = _flat(out_f)
-    ot_ = _flat(out_t)
-    for p in prange(out_f.shape[0]):
-        q = _U3 * _U(p)
-        if accumulate:
-            fx = of_[q]
-            fy = of_[q + _U1]
-            fz = of_[q + _U2]
-            tx = ot_[q]
-            ty = ot_[q + _U1]
-            tz = ot_[q + _U2]
-        else:
-            fx = 0.0
-            fy = 0.0
-            fz = 0.0
-            tx = 0.0
-            ty = 0.0
-            tz = 0.0
-        px = pos_[q]
-        py = pos_[q + _U1]
-        pz = pos_[q + _U2]
-        fx, fy, fz, tx, ty, tz = _gather_one(ptr, ent, frc_, cpt_, p, px, py, pz, fx, fy, fz, tx, ty, tz)
-        of_[q] = fx
-        of_[q + _U1] = fy
-        of_[q + _U2] = fz
-        ot_[q] = tx
-        ot_[q + _U1] = ty
-        ot_[q + _U2] = tz
 
 
 @kernel
