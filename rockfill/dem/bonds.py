@@ -26,6 +26,7 @@ from rockfill.dem.kernels import bonds as KB
 from rockfill.dem.kernels import detect as KD
 from rockfill.dem.kernels import forces as KF
 from rockfill.dem.laws.jcfpm import COHESIVE, FRICTIONAL, GONE, MODE_NAMES, SHEAR, TENSILE, JCFPMLaw, mix_jcfpm
+from rockfill.dem.state import ContactView
 from rockfill.errors import InputError
 
 
@@ -200,6 +201,54 @@ class Bonds:
         self._update_excluded()
         return order
 
+    def remove_balls(self, old_to_new: np.ndarray) -> np.ndarray:
+        """Drop the bonds of removed balls and rename the others (:meth:`Scene.remove_spheres`).
+
+        ``old_to_new[r]`` is the new row of old row ``r``, ``-1`` for a removed ball (one
+        entry per ball at bonding). A bond with a removed ball is dropped, whatever its
+        state (its break record goes with it: :meth:`breaks_table` then lists the
+        breaks of surviving bonds only); the others are renamed and sorted as by
+        :meth:`permute`, with their state, history and last forces unchanged. Returns
+        the old bond index of every kept bond (new bond ``k`` is old bond ``kept[k]``).
+        """
+        o2n = np.asarray(old_to_new)
+        if o2n.ndim != 1 or not np.issubdtype(o2n.dtype, np.integer) or o2n.shape[0] != self._n:
+            # rows added after bonding: the bonds cannot tell which rows are new
+            raise InputError("needs one integer entry per ball bonded (were spheres added after bonding?)",
+                             source="Bonds.remove_balls", field="old_to_new", value=f"{o2n.dtype}{o2n.shape}",
+                             allowed=f"({self._n},) int")
+        o2n = o2n.astype(np.int64)
+        n_new = int(np.count_nonzero(o2n >= 0))
+        alive = o2n[o2n >= 0]
+        if alive.size and (alive.max() >= n_new or np.unique(alive).size != n_new):
+            raise InputError("kept balls must be renamed to 0..n_kept-1, each once", source="Bonds.remove_balls",
+                             field="old_to_new", value=int(alive.max()), allowed=f"0..{n_new - 1}")
+        b = self.list
+        kept = np.flatnonzero((o2n[b.i] >= 0) & (o2n[b.j] >= 0))
+        for f in fields(b):
+            setattr(b, f.name, np.ascontiguousarray(getattr(b, f.name)[kept]))
+        self._n = n_new  # the key base of _excluded and of permute's sort
+        order = self.permute(o2n)  # also resets _order and _excluded
+        return kept[order]
+
+    def view(self) -> ContactView:
+        """The bonds that carry force now, as a :class:`~rockfill.dem.state.ContactView`.
+
+        Bonds not ``GONE`` and evaluated at least once (a fresh bond has no contact point
+        and no force yet). Same conventions as ``scene.contacts``: ``i < j`` rows of the
+        balls, ``normal`` from ``i`` to ``j``, ``fn`` compression positive (**negative
+        for a bond in tension**), ``normal_force = fn * normal`` and ``shear_force`` act on
+        ``j``, ``delta`` is the geometric overlap (the bond force follows ``δ − δ_0``, not
+        ``δ``). A ``FRICTIONAL`` bond (broken in shear, Eq. IV.15) is included even without
+        geometric overlap: the law keeps it, with ``F_n = k_n (δ − δ_0) ≥ 0``, until
+        ``δ < δ_0``, and the engine applies its force to both balls.
+        """
+        b = self.list
+        k = np.flatnonzero((b.state != GONE) & (b.fresh == 0))
+        fn_vec = b.fn[k, None] * b.normal[k]
+        return ContactView(b.i[k], b.j[k], b.cpoint[k], b.normal[k], b.delta[k], b.fn[k], fn_vec,
+                           b.force[k] - fn_vec)
+
     # -- per step
     def _sum_order(self, scene):
         """The bonds' order of summation, on the scene's slabs (remade when the scene remade them)."""
@@ -209,11 +258,18 @@ class Bonds:
             self._order = (label, *KF.slab_order(label, b.i, b.j, scene.slabs))
         return self._order[1], self._order[2]
 
+    def _check_balls(self, scene):
+        n = scene.particles.n
+        if n != self._n:
+            # removals go through Scene.remove_spheres -> remove_balls; added rows have no bonds,
+            # and the pair keys (i * n + j) of the excluded list would be wrong
+            what = "added after bonding" if n > self._n else "removed without Scene.remove_spheres"
+            raise InputError(f"spheres were {what}", source="Bonds", field="spheres", value=n,
+                             allowed=f"the {self._n} bonded (add all spheres before attach_bonds)")
+
     def __call__(self, scene):
         p, b = scene.particles, self.list
-        if p.n != self._n:
-            raise InputError("spheres were added or removed after bonding", source="Bonds",
-                             allowed="bond the final set of spheres")
+        self._check_balls(scene)
         args = (self.law, p.pos, p.vel, p.angvel, p.radius, b.i, b.j, b.state, b.fresh, b.kn, b.ks, b.tan_phi,
                 b.fn_max, b.fs_max, b.init_delta, b.normal, b.fs, b.fn, b.force, b.cpoint, b.delta,
                 b.break_step, b.break_mode, b.break_pos, b.break_time, scene.step_count, scene.time, scene.dt)

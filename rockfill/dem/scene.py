@@ -229,6 +229,9 @@ class Scene:
         keep = np.flatnonzero(~drop)
         old_to_new = np.full(n, -1, np.int64)
         old_to_new[keep] = np.arange(keep.shape[0])
+        if self.bonds is not None:
+            # first: it refuses (spheres added after bonding) before anything has changed
+            self.bonds.remove_balls(old_to_new)
         self.particles.take(keep)
         self._ref_pos = np.ascontiguousarray(self._ref_pos[keep])
         self.pairs = remap_contacts(self.pairs, old_to_new, True)

@@ -36,6 +36,8 @@ Modules
 - :mod:`.force_chains`: normal forces, strong contacts, F_max/d² (Eq. V.2);
 - :mod:`.walls`: :func:`sum_wall_forces`;
 - :mod:`.voids`: solid volumes in a box or a cylinder, void ratios;
+- :mod:`.interactions`: a scene's contacts, bonds and walls in this convention, and the
+  scene entry points (stress, CN, strong contacts, F_max/d²) that count bonds by default;
 - :mod:`._validate`: the input checks they share.
 
 This package re-exports every public name, so ``rockfill.dem.measure.<name>`` is the import path.
@@ -51,6 +53,9 @@ from rockfill.dem.measure.stress import (
 from rockfill.dem.measure.voids import (
     QUADRATURE_POINTS, solid_volumes_in_box, solid_volumes_in_cylinder, void_ratio_box, void_ratio_cylinder)
 from rockfill.dem.measure.walls import sum_wall_forces
+from rockfill.dem.measure.interactions import (
+    BOND, CONTACT, WALL, Interactions, all_interactions, compute_scene_max_force_stress, compute_scene_stress,
+    count_scene_contacts, count_scene_strong_contacts, gather_interactions)
 
 __all__ = [
     "StressInvariants",
@@ -68,4 +73,14 @@ __all__ = [
     "solid_volumes_in_cylinder",
     "void_ratio_box",
     "void_ratio_cylinder",
+    "CONTACT",
+    "BOND",
+    "WALL",
+    "Interactions",
+    "all_interactions",
+    "gather_interactions",
+    "compute_scene_stress",
+    "count_scene_contacts",
+    "count_scene_strong_contacts",
+    "compute_scene_max_force_stress",
 ]
