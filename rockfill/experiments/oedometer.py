@@ -10,6 +10,16 @@ nothing breaks (breakage processor, Fig. V.8). Hertz–Mindlin with Table V.3.
 Records after every step (``OedometerResult`` tables): σ_v, ε_v, e, particle count, mass,
 breakages; gradation by mass and by number; CN distribution by number and by mass; average
 particle stresses per size class (spheres with CN > 1, as Fig. V.21).
+
+Modules (the experiments room, the virtual oedometer):
+
+- :mod:`.oedometer_config`: :class:`OedometerConfig`, its sections and the Table V.2 lookup;
+- :mod:`.oedometer_result`: :class:`OedometerResult`, its per-step row builders and
+  :func:`read_result`;
+- this module: :class:`OedometerTest` (deposition, pre-compression, loading steps with the
+  breakage processor, checkpoints, deposit cache, VTK), :func:`run_oedometer`, and the names
+  above re-exported. May touch :mod:`rockfill.dem`, :mod:`rockfill.breakage`,
+  :mod:`rockfill.config`, :mod:`rockfill.records` and the two modules above.
 """
 
 from __future__ import annotations
@@ -17,22 +27,24 @@ from __future__ import annotations
 import json
 import math
 import time as _time
-from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
-from pydantic import Field, model_validator
 
 from rockfill.breakage.processor import BreakageProcessor, BreakageSettings, compute_sphere_stresses, \
     unbalanced_force_ratio
 from rockfill.breakage.replacement import comminution_limit
-from rockfill.breakage.strength import TABLE_V2, WEIBULL_MODULUS, WeibullStrength, m_t_from_friction
-from rockfill.config import ConfigModel, config_changes
+from rockfill.config import config_changes
 from rockfill.dem import HertzMindlinLaw, Material, Scene, Servo, cylinder, disc, load_checkpoint, save_checkpoint
 from rockfill.dem.measure import void_ratio_cylinder
 from rockfill.dem.resize import set_material
-from rockfill.errors import InputError, SimulationError
+from rockfill.errors import InputError
+# re-exported: the config, the result and its row builders were defined here before the split
+from rockfill.experiments.oedometer_config import (
+    BreakageConfig, LoadingConfig, MaterialConfig, OedometerConfig, OutputConfig, SampleConfig)
+from rockfill.experiments.oedometer_result import (
+    OedometerResult, cn_rows, gradation_rows, read_result, stress_rows)
 from rockfill.records import CompressionRecord
 
 #: per-level step counts and wall times [s] by phase (curve columns): loading, then Fig. V.8's states
@@ -42,310 +54,10 @@ _PHASES = ("steps_load", "wall_load", "steps_expansion", "wall_expansion", "step
 #: bump when the deposition procedure changes (invalidates cached samples)
 _DEPOSIT_VERSION = 1
 
-_ROWS = {round(k, 6): v for k, v in TABLE_V2.items()}
 
-
-def _row(d_n: float):
-    key = round(d_n * 1e3, 6)
-    if key not in _ROWS:
-        return None
-    return _ROWS[key]
-
-
-class SampleConfig(ConfigModel):
-    """Sample (Table V.2). Sizes [m]; unset values come from the Table V.2 row of ``nominal_diameter``."""
-
-    nominal_diameter: float = Field(2.5e-3, gt=0)
-    n_balls: int = Field(600, ge=2, le=100000)
-    d_min: float | None = Field(None, gt=0)
-    d_max: float | None = Field(None, gt=0)
-    container_diameter: float | None = Field(None, gt=0)
-    container_height: float | None = Field(None, gt=0)
-    seed: int = 1
-
-    @model_validator(mode="after")
-    def _sizes(self):
-        row = _row(self.nominal_diameter)
-        if row is None and None in (self.d_min, self.d_max, self.container_diameter):
-            raise ValueError("no Table V.2 row for this nominal_diameter: give d_min, d_max, container_diameter")
-        lo, hi = self.grading()
-        if not lo <= hi:
-            raise ValueError("d_min must be <= d_max")
-        if self.diameter() < 3 * hi:
-            raise ValueError("container_diameter must be at least 3 d_max")
-        return self
-
-    def grading(self):
-        row = _row(self.nominal_diameter)
-        return (self.d_min if self.d_min is not None else row.grading[0],
-                self.d_max if self.d_max is not None else row.grading[1])
-
-    def diameter(self):
-        return self.container_diameter if self.container_diameter is not None else \
-            _row(self.nominal_diameter).container_diameter
-
-
-class MaterialConfig(ConfigModel):
-    """Contact parameters (Table V.3)."""
-
-    young: float = Field(1.1e9, gt=0)
-    poisson: float = Field(0.25, gt=-1, lt=0.5)
-    density: float = Field(2500.0, gt=0)
-    friction_angle: float = Field(0.35, ge=0, lt=math.pi / 2)
-    wall_young: float = Field(200e9, gt=0)
-    wall_poisson: float = Field(0.30, gt=-1, lt=0.5)
-    wall_friction_angle: float = Field(0.0, ge=0, lt=math.pi / 2)
-    damping: float = Field(0.5, ge=0, lt=1)
-    dt_safety: float = Field(0.3, gt=0, le=1)
-
-
-class LoadingConfig(ConfigModel):
-    """Deposition and stress-controlled loading [Pa, m/s, s]."""
-
-    deposit_gravity: float = Field(9.81, gt=0)
-    deposit_packing: float = Field(0.25, gt=0.01, lt=0.45)
-    deposit_max_time: float = Field(0.5, gt=0)
-    deposit_energy_ratio: float = Field(0.01, gt=0)
-    precompression: float = Field(30e3, gt=0)
-    increment: float = Field(125e3, gt=0)
-    final_stress: float = Field(16e6, gt=0)
-    # the thesis stops its criteria runs "when there is a large number of particles covering a
-    # wide range of sizes" (Ch. V §5.1), at a different stress for each criterion
-    max_particles: int | None = Field(None, ge=1)
-    max_wall_speed: float | None = Field(None, gt=0)
-    servo_gain: float = Field(0.05, gt=0, le=1)
-    stress_tolerance: float = Field(0.01, gt=0, lt=0.5)
-    unbalanced_tolerance: float = Field(0.02, gt=0, lt=1)
-    check_every: int = Field(200, ge=1)
-    max_level_time: float = Field(0.5, gt=0)
-    precompression_speed_factor: float = Field(10.0, ge=1)
-
-    @model_validator(mode="after")
-    def _order(self):
-        if self.final_stress < self.precompression:
-            raise ValueError("final_stress must be >= precompression")
-        return self
-
-
-class BreakageConfig(ConfigModel):
-    """Breakage (Ch. V §3). ``q_s`` [Pa] defaults to Table V.2 (``(6/π)σ_f``).
-
-    ``density_scaling``: the inertial mass of a sphere whose own P-wave step
-    (``dt_safety·R·sqrt(ρ/E)``) is below ``target_dt`` is raised until it reaches it
-    (:func:`rockfill.dem.resize.density_scaled_masses`, YADE's ``densityScaling``), so the
-    time step stays ``target_dt`` however small the fragments get; without it the smallest
-    fragment sets the step (15× smaller at 16 MPa for d_n = 2.5 mm). ``target_dt`` [s]
-    defaults to the step of the initial sample (``dt_safety`` × P-wave step of its smallest
-    ball, 4.98e-7 s for d_n = 2.5 mm): the initial balls keep their true mass, only
-    fragments smaller than the smallest initial ball are made heavier. Gravity is off
-    during the loading, so only inertia changes.
-    ``expansion_every``: reduced steps between radius updates of expanding fragments (10:
-    ten growth increments over the 100 reduced steps; each update rebuilds the contact
-    lists, which costs about 15 steps on 600 spheres). ``expansion_time`` [s]: grow
-    fragments over this time instead of ``expansion_steps`` reduced steps, in the same
-    ``expansion_steps / expansion_every`` radius updates whatever the step (unset: the
-    thesis's step count, whose duration shrinks with the step of an unscaled run). The
-    shipped configs set it by :meth:`OedometerConfig.reference_expansion_time`: the duration
-    of ``expansion_steps`` reduced steps at the initial sample's step (4.97e-6 s for
-    d_n = 2.5 mm, ∝ d_n).
-    """
-
-    enabled: bool = True
-    criterion: str = "q_cn"
-    q_s: float | None = Field(None, gt=0)
-    m_s: float = Field(3.0, gt=0)
-    m_t: float | None = Field(0.3, ge=0)
-    phi_rock: float | None = Field(None, gt=0, lt=math.pi / 2)
-    weibull_modulus: float = Field(WEIBULL_MODULUS, gt=0)
-    d_limit_factor: float = Field(0.015, gt=0, lt=1)
-    expansion_steps: int = Field(100, ge=1)
-    initial_fraction: float = Field(0.5, gt=0, le=2 ** (-1 / 3))
-    dynamic_dt_factor: float = Field(0.1, gt=0, le=1)
-    critical_unbalanced: float = Field(0.05, gt=0)
-    max_dynamic_time: float = Field(2e-3, gt=0)
-    quiet_time: float = Field(1e-3, gt=0)
-    detect_every: int = Field(100, ge=1)
-    expansion_every: int = Field(10, ge=1)
-    expansion_time: float | None = Field(None, gt=0)
-    density_scaling: bool = False
-    target_dt: float | None = Field(None, gt=0)
-
-    @model_validator(mode="after")
-    def _crit(self):
-        from rockfill.breakage.criteria import CRITERIA
-
-        if self.criterion not in CRITERIA:
-            raise ValueError(f"unknown criterion {self.criterion!r}; allowed: {', '.join(sorted(CRITERIA))}")
-        if self.m_t is None and self.phi_rock is None:
-            raise ValueError("give m_t or phi_rock")
-        return self
-
-    def resolved_m_t(self) -> float:
-        return float(m_t_from_friction(self.phi_rock)) if self.phi_rock is not None else float(self.m_t)
-
-
-class OutputConfig(ConfigModel):
-    """Where and what to write. ``vtk_every``: a VTK frame every that many levels (0 = none)."""
-
-    directory: str = "oedometer_out"
-    vtk_every: int = Field(0, ge=0)
-    checkpoint: bool = True
-
-
-class OedometerConfig(ConfigModel):
-    """A virtual oedometer test (SPEC C5); sections as the TOML tables of the same names."""
-
-    name: str = "oedometer"
-    sample: SampleConfig = SampleConfig()
-    material: MaterialConfig = MaterialConfig()
-    loading: LoadingConfig = LoadingConfig()
-    breakage: BreakageConfig = BreakageConfig()
-    output: OutputConfig = OutputConfig()
-
-    def wall_speed(self) -> float:
-        """Cap of the platen speed [m/s]: 0.005 m/s × d_n/2.5 mm (Ch. V §4) unless given."""
-        if self.loading.max_wall_speed is not None:
-            return self.loading.max_wall_speed
-        return 0.005 * self.sample.nominal_diameter / 2.5e-3
-
-    def reference_expansion_time(self) -> float:
-        """Duration of ``expansion_steps`` reduced steps at the initial sample's step [s].
-
-        ``expansion_steps · dynamic_dt_factor · dt_safety · (d_min/2) sqrt(ρ/E)``, ``d_min``
-        the smallest size of the grading (Table V.2): the P-wave step of the smallest initial
-        ball, so it scales with d_n (the rule of the shipped configs' ``expansion_time``).
-        """
-        b, m = self.breakage, self.material
-        d_min = self.sample.grading()[0]
-        return b.expansion_steps * b.dynamic_dt_factor * m.dt_safety * 0.5 * d_min * math.sqrt(m.density / m.young)
-
-    def strength_law(self) -> WeibullStrength:
-        if self.breakage.q_s is not None:
-            q0 = self.breakage.q_s
-        else:
-            row = _row(self.sample.nominal_diameter)
-            if row is None:
-                raise InputError("no Table V.2 row: set breakage.q_s", field="breakage.q_s")
-            q0 = row.q_s
-        return WeibullStrength(q0, self.sample.nominal_diameter, self.breakage.weibull_modulus)
-
-    def levels(self) -> np.ndarray:
-        """Stress levels after the pre-compression [Pa]: k·increment up to ``final_stress``."""
-        lo, inc, hi = self.loading.precompression, self.loading.increment, self.loading.final_stress
-        k0 = int(math.floor(lo / inc)) + 1
-        k1 = int(math.floor(hi / inc + 1e-9))
-        lv = inc * np.arange(k0, k1 + 1)
-        return lv if lv.size else np.array([hi])
-
-
-@dataclass(frozen=True)
-class OedometerResult:
-    """Result of :meth:`OedometerTest.run`.
-
-    Attributes
-    ----------
-    record : CompressionRecord
-        σ_v [Pa], e [-], ε_v [-] after every step (origin ``"simulation"``).
-    curve : DataFrame
-        One row per step: ``sigma_v`` (measured on the platen), ``target``, ``eps_v``, ``e``,
-        ``height`` [m], ``n_particles``, ``mass`` [kg], ``solid_volume`` [m³],
-        ``broken`` (at that step), ``broken_total``, ``waves``, ``steps``, ``sim_time`` [s],
-        ``wall_time`` [s], ``dt`` [s], ``d_min`` [m], ``unbalanced``, ``settled`` (False where the
-        step ran out of ``loading.max_level_time`` before reaching its stress and balance).
-    gradation : DataFrame
-        ``level, sigma_v, size, passing_mass, passing_count`` [%].
-    cn : DataFrame
-        ``level, sigma_v, cn, fraction_number, fraction_mass``.
-    particle_stress : DataFrame
-        ``level, sigma_v, d_lo, d_hi, d_mid, n, p, q, q_oct, sigma1, sigma_fm, q_s, q_m``
-        (means over spheres with CN > 1 in each size class [Pa]).
-    diameters : ndarray
-        Final sphere diameters [m].
-    config : OedometerConfig
-    """
-
-    record: CompressionRecord
-    curve: pd.DataFrame
-    gradation: pd.DataFrame
-    cn: pd.DataFrame
-    particle_stress: pd.DataFrame
-    diameters: np.ndarray
-    config: OedometerConfig
-    events: list = field(default_factory=list)
-
-    def plot(self, ax=None, *, scale: str = "loglog"):
-        """The NCL, log e against log σ_v (Fig. V.12b)."""
-        import matplotlib.pyplot as plt
-
-        if ax is None:
-            _, ax = plt.subplots()
-        c = self.curve
-        ax.plot(c["sigma_v"] / 1e6, c["e"], "o-", ms=3, label=self.config.name)
-        if scale == "loglog":
-            ax.set_xscale("log")
-            ax.set_yscale("log")
-        ax.set_xlabel(r"$\sigma_v$ [MPa]")
-        ax.set_ylabel("e [-]")
-        ax.legend()
-        return ax
-
-    def write(self, directory) -> list[Path]:
-        """CSV tables, the final diameters and a JSON summary into ``directory`` (see :func:`read_result`)."""
-        from rockfill.atomic import atomic_write_text
-        from rockfill.report.output import write_csv, write_json
-
-        d = Path(directory)
-        d.mkdir(parents=True, exist_ok=True)
-        out = [write_csv(d / f"{k}.csv", getattr(self, k)) for k in ("curve", "gradation", "cn", "particle_stress")]
-        # full precision: the fractal fits and size counts of a finished run are redone from it
-        out.append(atomic_write_text(d / "diameters.csv", pd.DataFrame(dict(diameter=self.diameters)).to_csv(
-            index=False, float_format="%.17g")))
-        if self.events:
-            from rockfill.breakage.processor import events_table
-
-            out.append(write_csv(d / "events.csv", events_table(self.events)))
-        out.append(write_json(d / "summary.json", dict(config=self.config.model_dump(), curve=self.curve,
-                                                       n_events=len(self.events))))
-        return out
-
-
-# --------------------------------------------------------------------------- per-step measures
+# --------------------------------------------------------------------------- sieves of the gradation table
 def _sieves(d_lo, d_hi, n=40):
     return np.geomspace(d_lo, d_hi, n)
-
-
-def gradation_rows(level, sigma, d, mass, sieves) -> list[dict]:
-    from rockfill.lab.gradation import Gradation
-
-    gm = Gradation.from_particles(d, mass, sizes=sieves, by="mass")
-    gc = Gradation.from_particles(d, sizes=sieves, by="count")
-    return [dict(level=level, sigma_v=sigma, size=float(s), passing_mass=float(a), passing_count=float(b))
-            for s, a, b in zip(sieves, gm.passing, gc.passing)]
-
-
-def cn_rows(level, sigma, cn, mass) -> list[dict]:
-    out = []
-    for k in range(int(cn.max()) + 1 if cn.size else 0):
-        sel = cn == k
-        out.append(dict(level=level, sigma_v=sigma, cn=k, fraction_number=float(sel.mean()),
-                        fraction_mass=float(mass[sel].sum() / mass.sum())))
-    return out
-
-
-def stress_rows(level, sigma, st, q_s, law: WeibullStrength, edges) -> list[dict]:
-    d = st.diameter
-    ok = st.cn > 1
-    out = []
-    for lo, hi in zip(edges[:-1], edges[1:]):
-        sel = ok & (d >= lo) & (d < hi)
-        if not sel.any():
-            continue
-        mid = math.sqrt(lo * hi)
-        out.append(dict(level=level, sigma_v=sigma, d_lo=lo, d_hi=hi, d_mid=mid, n=int(sel.sum()),
-                        p=float(st.p[sel].mean()), q=float(st.q[sel].mean()), q_oct=float(st.q_oct[sel].mean()),
-                        sigma1=float(st.sigma1[sel].mean()), sigma_fm=float(st.fmax_d2[sel].mean()),
-                        q_s=float(q_s[sel].mean()), q_m=float(law.mean(mid))))
-    return out
 
 
 # --------------------------------------------------------------------------- the test
@@ -672,36 +384,10 @@ class OedometerTest:
                                self.config, list(self.processor.events) if self.processor else [])
 
 
-def read_result(directory) -> OedometerResult:
-    """An :class:`OedometerResult` from the folder :meth:`OedometerResult.write` filled.
-
-    The final diameters come from ``diameters.csv``, or for runs written before it existed
-    from the checkpoint's ``scene.npz`` (``checkpoint/`` beside the tables, as the studies
-    and the benchmark write it). The event log is not read back (``events`` is empty).
-    """
-    d = Path(directory)
-    need = [d / f"{k}.csv" for k in ("curve", "gradation", "cn", "particle_stress")] + [d / "summary.json"]
-    for f in need:
-        if not f.exists():
-            raise InputError("not a finished oedometer run", source=str(d), field=f.name, value="missing")
-    cfg = OedometerConfig.model_validate(json.loads((d / "summary.json").read_text())["config"])
-    tab = {f.stem: pd.read_csv(f, comment="#") for f in need[:4]}
-    if (d / "diameters.csv").exists():
-        diam = pd.read_csv(d / "diameters.csv")["diameter"].to_numpy()
-    elif (d / "checkpoint" / "scene.npz").exists():
-        with np.load(d / "checkpoint" / "scene.npz") as z:
-            diam = 2.0 * z["p_radius"]
-    else:
-        raise InputError("no final diameters", source=str(d), field="diameters.csv", value="missing",
-                         allowed="diameters.csv or checkpoint/scene.npz")
-    c = tab["curve"]
-    rec = CompressionRecord(cfg.name, c["sigma_v"].to_numpy(), c["e"].to_numpy(), c["eps_v"].to_numpy(),
-                            origin="simulation", meta=dict(nominal_diameter=cfg.sample.nominal_diameter,
-                                                           criterion=cfg.breakage.criterion if cfg.breakage.enabled
-                                                           else "none"))
-    return OedometerResult(rec, c, tab["gradation"], tab["cn"], tab["particle_stress"], np.asarray(diam, float), cfg)
-
-
 def run_oedometer(config: OedometerConfig, **kwargs) -> OedometerResult:
     """``OedometerTest(config).run(**kwargs)``."""
     return OedometerTest(config).run(**kwargs)
+
+
+__all__ = ["BreakageConfig", "LoadingConfig", "MaterialConfig", "OedometerConfig", "OedometerResult", "OedometerTest",
+           "OutputConfig", "SampleConfig", "cn_rows", "gradation_rows", "read_result", "run_oedometer", "stress_rows"]
