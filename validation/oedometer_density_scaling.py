@@ -1,6 +1,6 @@
 """Density scaling does not change the oedometer's NCL or gradation (issue 5, Speed).
 
-    python validation/oedometer_density_scaling.py              # 200 balls to 8 MPa, 3 seeds, scaled and unscaled
+    python validation/oedometer_density_scaling.py              # 200 balls to 8 MPa, 12 seeds, scaled and unscaled (~1 h on 2 cores)
     python validation/oedometer_density_scaling.py --seeds 5 --balls 150 --final 6e6 --out /tmp/ds
     python validation/oedometer_density_scaling.py --quick      # 80 balls to 4 MPa, 1 seed (smoke run, ~1 min)
     python validation/oedometer_density_scaling.py --set breakage.expansion_time=None   # any override
@@ -31,6 +31,11 @@ final passing, scaled and unscaled runs), and the standard error of the averaged
 difference (standard deviation over seeds of the per-seed signed difference / √N);
 plus wall time, steps and breakages of every run (the speed-up). ``--noise`` adds the
 first seed's scaled run repeated with a 0.1 % shorter step.
+
+Measured (12 seeds, seeds 1–12): e within 1.98 % at worst (0.57 % on average, standard
+error of the averaged difference 1.2 %), final gradation within 2.08 % relative and 0.42
+points (standard error 1.35 points); speed-up 1.87x. With 3 or 6 seeds the gradation
+difference was 8.1 % and 9.6 %, within two standard errors of the noise (3.5, 2.0 points).
 """
 
 from __future__ import annotations
@@ -63,7 +68,9 @@ def main(argv=None) -> int:
     ap.add_argument("--tol", type=float, default=0.05)
     ap.add_argument("--min-passing", type=float, default=10.0, help="[%%] smallest passing compared relatively")
     ap.add_argument("--seed", type=int, default=1, help="first sample seed")
-    ap.add_argument("--seeds", type=int, default=3, help="number of samples (seeds) averaged")
+    ap.add_argument("--seeds", type=int, default=12,
+                    help="number of samples (seeds) averaged (12: the standard error of the averaged passing "
+                         "difference is ~1.4 points, under the 5 %% tolerance)")
     ap.add_argument("--out", type=Path, default=Path("oedometer_density_scaling"))
     ap.add_argument("--noise", action="store_true",
                     help="also run the first seed's scaled case with a 0.1 %% shorter step")

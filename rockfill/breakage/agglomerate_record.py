@@ -109,6 +109,31 @@ class Agglomerate:
         """Ball volume over the volume of the carving sphere (≤ π/√18 ≈ 0.7405)."""
         return self.solid_volume / (np.pi / 6.0 * self.diameter**3)
 
+    def pole_balls(self, tol: float = 0.02) -> tuple[int, int]:
+        """Balls the top and the bottom platen touch first: ``(top, bottom)``.
+
+        Balls whose top (bottom) lies within ``tol·d_e`` of the highest top (lowest bottom)
+        along z, the loading axis. Where the carving sphere cuts the lattice just above a
+        layer the platen meets a flat facet of many balls, else a single pole ball: on the
+        0° lattice REV (Table IV.3, 24–3987 balls, to 6 % strain) the particles with
+        1–7 balls at the top platen gave σ_f = 4.6–10.3 MPa, those with 10–40 gave
+        15–22 MPa, whatever their ball count.
+
+        Parameters
+        ----------
+        tol : float
+            Tolerance as a fraction of the ball diameter (default 0.02).
+        """
+        if not np.isfinite(tol) or tol < 0:
+            raise InputError("tolerance must be >= 0", source="Agglomerate.pole_balls", field="tol", value=tol,
+                             allowed=">= 0 (fraction of d_e)")
+        if self.n_balls == 0:
+            return 0, 0
+        top = self.positions[:, 2] + self.radii
+        bot = self.positions[:, 2] - self.radii
+        h = tol * self.ball_diameter
+        return int(np.count_nonzero(top >= top.max() - h)), int(np.count_nonzero(bot <= bot.min() + h))
+
     def touching_pairs(self, rtol: float = _TOUCH_RTOL) -> np.ndarray:
         """Pairs of balls in contact, bonded or not.
 

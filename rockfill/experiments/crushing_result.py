@@ -65,6 +65,10 @@ class CrushingTestResult:
         Unsupported balls removed before the test (``seating.min_contacts``).
     n_touching : int
         Geometrically touching ball pairs of the agglomerate (``bonded_share = n_bonds/n_touching``).
+    pole_balls : tuple
+        ``(top, bottom)``: balls the platens touch first
+        (:meth:`~rockfill.breakage.agglomerates.Agglomerate.pole_balls`), a flat facet or a
+        single pole ball depending on where the carving sphere cuts the lattice.
     crack_plane : CrackPlane or None
         Plane of all broken bonds at the end (:func:`~rockfill.breakage.fragments.fit_crack_planes`
         with no pieces): ``axis_angle`` 0° is a vertical split along the loading axis (the
@@ -92,6 +96,7 @@ class CrushingTestResult:
     pieces_history: pd.DataFrame = field(default=None, repr=False)
     n_touching: int = 0
     crack_plane: object = field(default=None, repr=False)
+    pole_balls: tuple = (0, 0)
 
     @property
     def bonded_share(self) -> float:
@@ -118,6 +123,7 @@ class CrushingTestResult:
         """Scalars of the result, JSON-ready."""
         return dict(peak_force=self.peak_force, strength=self.strength, displacement_at_peak=self.displacement_at_peak,
                     n_balls=self.n_balls, n_bonds=self.n_bonds, n_touching=self.n_touching,
+                    top_layer_balls=int(self.pole_balls[0]), bottom_layer_balls=int(self.pole_balls[1]),
                     bonded_share=self.bonded_share, failed=self.failed, broken_tensile_at_peak=self.broken_at_peak[0],
                     broken_shear_at_peak=self.broken_at_peak[1],
                     broken_tensile_end=int((self.breaks["mode"] == "tensile").sum()),

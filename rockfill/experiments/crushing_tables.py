@@ -38,8 +38,8 @@ def tabulate_study(name: str, runs: pd.DataFrame) -> pd.DataFrame:
     for q in ("strength", "peak_force", "displacement_at_peak"):
         out[f"{q}_mean"] = g[q].mean()
         out[f"{q}_std"] = g[q].std(ddof=1).fillna(0.0)
-    for q in ("n_balls", "n_bonds", "n_touching", "bonded_share", "broken_at_peak", "main_pieces",
-              "crack_main_pieces"):
+    for q in ("n_balls", "n_bonds", "n_touching", "bonded_share", "top_layer_balls", "bottom_layer_balls",
+              "broken_at_peak", "main_pieces", "crack_main_pieces"):
         if q in runs:
             out[q] = g[q].mean()
     return out.reset_index()
@@ -47,6 +47,7 @@ def tabulate_study(name: str, runs: pd.DataFrame) -> pd.DataFrame:
 
 def _label_columns(runs):
     results = {"peak_force", "strength", "displacement_at_peak", "n_balls", "n_bonds", "n_touching", "bonded_share",
+               "top_layer_balls", "bottom_layer_balls",
                "failed", "crack_axis_angle", "crack_axis_offset", "crack_thickness", "broken_tensile_at_peak",
                "broken_shear_at_peak", "broken_tensile_end", "broken_shear_end", "n_fragments", "steps", "dt",
                "wall_time", "rule", "seat", "seated", "removed_balls", "broken_at_peak", "broken_end",

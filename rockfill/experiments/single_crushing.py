@@ -369,7 +369,8 @@ class SingleParticleCrushingTest:
             fragments=frag, wall_time=float(wall), steps=int(scene.step_count), history=hist, dt=float(scene.dt),
             rule=fail.rule, seat=seat, seated=seated and seat < cap * (1 - 1e-12) if self.seating_force() > 0
             else True, removed_balls=int(agg.meta.get("unsupported_removed", 0)), crack_pieces=cracks,
-            pieces_history=ph, n_touching=int(agg.n_touching), crack_plane=plane[0] if plane else None)
+            pieces_history=ph, n_touching=int(agg.n_touching), crack_plane=plane[0] if plane else None,
+            pole_balls=agg.pole_balls())
 
 
 def run_crushing(config: CrushingConfig | dict | None = None, **kwargs) -> CrushingTestResult:

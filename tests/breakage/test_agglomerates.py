@@ -165,3 +165,28 @@ def test_plot_runs(thesis_yade):
     matplotlib.use("Agg")
     ax = build_agglomerate(7.76e-3, 1.9e-3).plot()
     assert "24 balls" in ax.get_title()
+
+
+def test_pole_balls_count_the_layer_each_platen_meets_first():
+    from rockfill.breakage.agglomerates import Agglomerate
+
+    d_e = 1e-3
+    r = 0.5 * d_e
+    # three balls of a flat top facet, one 0.1 d_e lower, one pole ball at the bottom
+    pos = [[0, 0, 5e-3], [d_e, 0, 5e-3], [0, d_e, 5e-3], [d_e, d_e, 4.9e-3], [0, 0, 0]]
+    agg = Agglomerate(pos, [r] * 5, np.zeros((0, 2)), (0, 0, 2.5e-3), 6e-3, d_e)
+    assert agg.pole_balls() == (3, 1)
+    assert agg.pole_balls(tol=0.15) == (4, 1)
+    with pytest.raises(InputError):
+        agg.pole_balls(tol=-1.0)
+
+
+@pytest.mark.parametrize("d_e", [0.892e-3, 0.767e-3])
+def test_pole_balls_of_a_carved_sphere_are_its_top_hcp_layer(d_e):
+    # at 0° the HCP layers are horizontal, sqrt(2/3) d_e apart: the top platen meets the
+    # whole top layer (1 ball or a facet, depending on where the carving sphere cuts it)
+    agg = build_agglomerate(7.5e-3, d_e)
+    z = agg.positions[:, 2]
+    layer = int(np.count_nonzero(z > z.max() - 1e-9 * d_e))
+    assert agg.pole_balls()[0] == layer
+    assert np.sort(np.unique(np.round(z / d_e, 6)))[-2] * d_e < z.max() - 0.8 * d_e  # next layer far below
