@@ -120,8 +120,10 @@ def run_ensemble(task: Callable, rows: list[dict], *, out_dir=None, scheduler: s
 
             cluster = None
             if scheduler is None:
+                # a random port for the scheduler's HTTP server: with None it still binds 8787,
+                # and a second sweep on the machine then warns that the port is in use
                 cluster = LocalCluster(n_workers=n_workers or os.cpu_count() or 1, threads_per_worker=1,
-                                       processes=True, dashboard_address=None)
+                                       processes=True, dashboard_address=":0")
                 client = Client(cluster)
             else:
                 client = Client(scheduler)
