@@ -3,6 +3,7 @@
     python benchmarks/engine_throughput.py            # 10 000 spheres, linear + Hertz, 1 and 2 threads
     python benchmarks/engine_throughput.py --big      # 100 000 spheres
     python benchmarks/engine_throughput.py --no-yade
+    python benchmarks/engine_throughput.py --spin     # OpenMP workers spin (ROCKFILL_OMP_SPIN=1): a machine given over to it
 
 Prints steps/s, particle-steps/s and contact updates/s (touching contacts × steps / s, wall
 clock) and contact updates per CPU-second (process CPU time of all threads, LAMMPS's
@@ -26,7 +27,9 @@ With YADE (``yade`` on PATH) the same spheres, walls, law and time step run in
 CPU-second; with ``-j 1`` YADE's process CPU time is its one thread's). Contacts are
 sphere–sphere plus sphere–wall for both codes (YADE's count of real interactions).
 On a machine shared with other jobs, compare the CPU-second figures, and give the load
-average printed with them.
+average printed with them. YADE runs with its own OpenMP defaults (its workers spin),
+not with the passive wait policy rockfill sets for itself; ``--spin`` gives rockfill's
+workers the same treatment (see ``rockfill/dem/kernels/_jit.py``).
 """
 
 from __future__ import annotations

@@ -4,6 +4,7 @@
     python benchmarks/single_crushing_vs_yade.py --threads 2 --steps 5000
     python benchmarks/single_crushing_vs_yade.py --full            # also time rockfill's whole run
     python benchmarks/single_crushing_vs_yade.py --no-yade         # rockfill only (it/s wall and per CPU-s)
+    python benchmarks/single_crushing_vs_yade.py --threads 2 --spin   # OpenMP workers spin, as YADE's do
 
 Both codes run the same scene (6433 balls, 15,728 JCFPM bonds, plane platens, dt =
 0.5 × P-wave step) for the same number of iterations from the start of loading, with the
