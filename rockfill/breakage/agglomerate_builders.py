@@ -280,6 +280,7 @@ def build_agglomerate(
     center=(0.0, 0.0, 0.0),
     origin: str = "yade",
     gap: float = 0.0,
+    lattice_offset=(0.0, 0.0, 0.0),
 ) -> Agglomerate:
     """Agglomerate with bonds between lattice neighbours (rockfill's default).
 
@@ -305,6 +306,12 @@ def build_agglomerate(
         tolerance so that balls exactly on the boundary are kept.
     gap : float
         Gap between lattice neighbours [m].
+    lattice_offset : array_like, shape (3,)
+        Shift of the lattice against the carving sphere [m], before the tilt (``origin =
+        "yade"`` only; zero gives YADE's balls). It moves where the sphere cuts the layers:
+        whether the platens meet a flat facet or a single pole ball
+        (:meth:`~rockfill.breakage.agglomerates.Agglomerate.pole_balls`), which sets σ_f
+        more than the ball count does.
 
     Returns
     -------
@@ -327,7 +334,17 @@ def build_agglomerate(
         raise InputError("unknown lattice origin", field="origin", value=origin,
                          allowed="'yade' or 'centered'")
     half, r = diameter / 2.0, ball_diameter / 2.0
-    if origin == "yade":
+    off = np.asarray(lattice_offset, float).reshape(-1)
+    if off.shape != (3,) or not np.all(np.isfinite(off)):
+        raise InputError("must be 3 finite numbers [m]", field="lattice_offset", value=lattice_offset)
+    if np.any(off != 0.0) and origin != "yade":
+        raise InputError("a lattice offset needs origin 'yade'", field="lattice_offset", value=off.tolist(),
+                         allowed="(0, 0, 0) with origin 'centered'")
+    if origin == "yade" and np.any(off != 0.0):
+        # a lattice one spacing wider on each side, shifted, so that it still covers the sphere
+        index, pts = _yade_lattice(c + off, half + 2.0 * (2 * r + gap) + np.abs(off).max(), r, gap)
+        keep = _in_sphere(pts, c, half, r)
+    elif origin == "yade":
         index, pts = _yade_lattice(c, half, r, gap)
         keep = _in_sphere(pts, c, half, r)
     else:
@@ -345,7 +362,7 @@ def build_agglomerate(
         ball_diameter=float(ball_diameter), orientation=float(orientation), axis=axis,
         builder="lattice", gamma_int=float(gamma_int),
         n_touching=int(_touching_pairs(pts, radii, _TOUCH_RTOL).shape[0]),
-        meta={"gap": float(gap), "origin": origin, "lattice_index": index},
+        meta={"gap": float(gap), "origin": origin, "lattice_index": index, "lattice_offset": off.tolist()},
     )
 
 

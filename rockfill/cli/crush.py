@@ -41,6 +41,9 @@ def config_to_toml(cfg) -> str:
         for k, v in values.items():
             if v is None:
                 continue
+            if isinstance(v, (tuple, list)):  # TOML arrays (a tuple's repr is not TOML)
+                lines.append(f"{k} = [{', '.join(repr(float(x)) for x in v)}]")
+                continue
             lines.append(f'{k} = "{v}"' if isinstance(v, str) else
                          f"{k} = {str(v).lower()}" if isinstance(v, bool) else f"{k} = {v!r}")
         lines.append("")

@@ -35,6 +35,19 @@ class AgglomerateSection(ConfigModel):
     n_flaws: int = Field(0, ge=0, description="number of flaws of flaw_size touching balls")
     flaw_size: int = Field(1, ge=1, le=13, description="balls per flaw")
     seed: int = Field(0, ge=0, description="seed of the flaw positions")
+    lattice_offset: tuple[float, float, float] = Field(
+        (0.0, 0.0, 0.0), description="shift of the lattice against the carving sphere, in ball diameters d_e "
+                                     "(builder 'lattice' only): where the sphere cuts the layers, hence the "
+                                     "balls each platen meets first")
+
+    @field_validator("lattice_offset")
+    @classmethod
+    def _offset_lattice_only(cls, v, info):
+        if any(x != 0.0 for x in v) and info.data.get("builder") == "yade":
+            raise ValueError("a lattice offset needs builder = 'lattice' (the 'yade' builder is YADE's lattice)")
+        if not all(math.isfinite(x) and abs(x) <= 2.0 for x in v):
+            raise ValueError("each component must be finite and within ±2 ball diameters")
+        return v
 
     @field_validator("ball_diameter")
     @classmethod

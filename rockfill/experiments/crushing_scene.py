@@ -25,8 +25,11 @@ def build_crushing_agglomerate(config):
 
     a = config.agglomerate
     d = a.carve_diameter or a.diameter
-    build = build_agglomerate_yade if a.builder == "yade" else build_agglomerate
-    agg = build(d, a.ball_diameter, orientation=a.orientation, gamma_int=a.gamma_int)
+    if a.builder == "yade":
+        agg = build_agglomerate_yade(d, a.ball_diameter, orientation=a.orientation, gamma_int=a.gamma_int)
+    else:
+        agg = build_agglomerate(d, a.ball_diameter, orientation=a.orientation, gamma_int=a.gamma_int,
+                                lattice_offset=tuple(a.ball_diameter * x for x in a.lattice_offset))
     if a.flaw_volume_ratio > 0:
         agg = delete_volume_fraction(agg, a.flaw_volume_ratio, seed=a.seed).agglomerate
     if a.n_flaws > 0:

@@ -190,3 +190,22 @@ def test_pole_balls_of_a_carved_sphere_are_its_top_hcp_layer(d_e):
     layer = int(np.count_nonzero(z > z.max() - 1e-9 * d_e))
     assert agg.pole_balls()[0] == layer
     assert np.sort(np.unique(np.round(z / d_e, 6)))[-2] * d_e < z.max() - 0.8 * d_e  # next layer far below
+
+
+def test_lattice_offset_moves_the_cut_not_the_particle():
+    d_e = 0.767e-3
+    base = build_agglomerate(7.76e-3, d_e)
+    np.testing.assert_array_equal(build_agglomerate(7.76e-3, d_e, lattice_offset=(0, 0, 0)).positions,
+                                  base.positions)
+    shifted = build_agglomerate(7.76e-3, d_e, lattice_offset=(0, 0, 0.4 * d_e))
+    # the same sphere, carved from a shifted lattice: about the same balls, all inside, all
+    # lattice neighbours bonded, but a different top layer
+    assert abs(shifted.n_balls - base.n_balls) <= 0.02 * base.n_balls
+    r = np.linalg.norm(shifted.positions - shifted.center, axis=1)
+    assert np.all(r <= (7.76e-3 - d_e) / 2 * (1 + 1e-12))
+    np.testing.assert_array_equal(shifted.bonds, shifted.touching_pairs())
+    assert shifted.pole_balls() != base.pole_balls()
+    with pytest.raises(InputError):
+        build_agglomerate(7.76e-3, d_e, lattice_offset=(0, 0, 0.1 * d_e), origin="centered")
+    with pytest.raises(InputError):
+        build_agglomerate(7.76e-3, d_e, lattice_offset=(0, np.nan, 0))

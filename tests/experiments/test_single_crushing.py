@@ -152,6 +152,8 @@ def test_result_reports_bonded_share_and_crack_plane(res600):
     ({"platen": {"shape": "sphere"}}, "platen.shape"),
     ({"agglomerate": {"gamma_int": 0.9}}, "agglomerate.gamma_int"),
     ({"run": {"typo": 1}}, "run.typo"),
+    ({"agglomerate": {"builder": "yade", "lattice_offset": [0, 0, 0.3]}}, "agglomerate.lattice_offset"),
+    ({"agglomerate": {"builder": "lattice", "lattice_offset": [0, 0, 5.0]}}, "agglomerate.lattice_offset"),
 ])
 def test_bad_config_is_one_line_error_naming_the_field(data, field):
     with pytest.raises(InputError) as e:
