@@ -114,10 +114,12 @@ class Agglomerate:
 
         Balls whose top (bottom) lies within ``tol·d_e`` of the highest top (lowest bottom)
         along z, the loading axis. Where the carving sphere cuts the lattice just above a
-        layer the platen meets a flat facet of many balls, else a single pole ball: on the
-        0° lattice REV (Table IV.3, 24–3987 balls, to 6 % strain) the particles with
-        1–7 balls at the top platen gave σ_f = 4.6–10.3 MPa, those with 10–40 gave
-        15–22 MPa, whatever their ball count.
+        layer the platen meets a flat facet of many balls, else one or a few pole balls.
+        That geometry sets σ_f more than the ball count does: on the 0° lattice particle of
+        Table IV.3 (to 6 % strain), 1516 balls with 7/14 pole balls failed at 6.8 MPa and
+        1509 balls carved from a lattice shifted by 0.2 d_e (22/33 pole balls) had not
+        failed at 22.2 MPa; 557 balls (19/11) failed at 22.3 MPa, 561 shifted ones (5/23)
+        reached 15.0 MPa without failing (``agglomerate.lattice_offset``).
 
         Parameters
         ----------
