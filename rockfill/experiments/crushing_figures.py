@@ -90,6 +90,20 @@ def plot_study(name: str, runs: pd.DataFrame, summary: pd.DataFrame, curves: dic
             a3.set_ylim(0, 1.05)
             a3.set_ylabel("bonded share of touching pairs (dotted)")
         figs["strength"] = fig
+    elif name == "rev_offsets":
+        fig, (a1, a2) = plt.subplots(1, 2, figsize=(11, 4.2))
+        t = s.sort_values("n_balls")
+        a1.errorbar(t["n_balls"], t["strength_mean"] / 1e6, yerr=t["strength_std"] / 1e6, fmt="o-", capsize=3,
+                    label="mean ± sd over lattice offsets")
+        if "strength" in runs:
+            a1.plot(runs["n_balls"], runs["strength"] / 1e6, ".", color="0.5", label="single carvings")
+        a1.axvline(5000, color="0.6", ls=":")
+        a1.set(xscale="log", xlabel="number of balls N_e", ylabel="σ_f [MPa]", title="(A) σ_f against N_e")
+        a1.legend(fontsize=8)
+        if {"top_layer_balls", "strength"} <= set(runs.columns):
+            a2.plot(runs["top_layer_balls"], runs["strength"] / 1e6, "o", mfc="none")
+        a2.set(xlabel="balls the top platen meets first", ylabel="σ_f [MPa]", title="(B) σ_f against the pole facet")
+        figs["strength"] = fig
     elif name == "ball_size":
         fig, ax = plt.subplots(figsize=(6, 4.2))
         de = s["ball_diameter"] * 1e3

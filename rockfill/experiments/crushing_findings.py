@@ -124,6 +124,18 @@ def assess_study(name: str, runs: pd.DataFrame, summary: pd.DataFrame, curves: d
                 f["max_balls"] = int(n.max())
                 big = st[n >= 5000]
                 f["check_settled_at_5000"] = bool(big.size > 1 and np.ptp(big) / big.mean() < 0.1)
+    elif name == "rev_offsets":
+        t = s.sort_values("n_balls")
+        n, st = t["n_balls"].to_numpy(), t["strength_mean"].to_numpy()
+        sd = t["strength_std"].to_numpy()
+        f["strength_mean_by_n_balls"] = {int(a): float(b) for a, b in zip(n, st)}
+        f["strength_cv_by_n_balls"] = {int(a): float(c / b) for a, b, c in zip(n, st, sd)}
+        if {"top_layer_balls", "strength"} <= set(runs.columns) and len(runs) > 2:
+            # over all runs: does the facet the top platen meets explain σ_f?
+            f["strength_vs_top_layer_spearman"] = float(runs[["top_layer_balls", "strength"]].corr("spearman").iloc[0, 1])
+        f["max_balls"] = int(n.max())
+        big = st[n >= 5000]
+        f["check_settled_at_5000"] = bool(big.size > 1 and np.ptp(big) / big.mean() < 0.1)
     elif name == "orientation":
         o = s["orientation"].to_numpy()
         f["peak_force_by_orientation"] = dict(zip(map(float, o), map(float, pk)))

@@ -17,7 +17,7 @@ from rockfill.config import with_overrides
 from rockfill.errors import InputError
 
 __all__ = ["STUDIES", "StudyDefinition", "get_study", "THESIS_BALLS", "THESIS_FLAW_NUMBERS",
-           "REV_EXTRA_BALL_DIAMETER", "REV_SECOND_ORIENTATION_FROM"]
+           "REV_EXTRA_BALL_DIAMETER", "REV_SECOND_ORIENTATION_FROM", "lattice_offset_for"]
 
 #: Ball count of the thesis's reference agglomerate (Table IV.3).
 THESIS_BALLS = 6433
@@ -29,8 +29,10 @@ THESIS_FLAW_NUMBERS = (129, 257, 515, 772)
 class StudyDefinition:
     """One parametric study: what varies, how it is plotted, which thesis figure it mirrors.
 
-    ``cases(cfg, quick) -> list of (label dict, overrides dict, flawed?)`` builds the cases from
-    the reference config; flawed cases get one row per realisation.
+    ``cases(cfg, quick) -> list of (label dict, overrides dict, realise)`` builds the cases from
+    the reference config. ``realise`` is False (one row), True (a flawed case: one row per
+    realisation, the flaws seeded ``seed + r``) or a function ``seed -> overrides`` (one row
+    per realisation with those overrides, e.g. a lattice offset).
     """
 
     name: str
@@ -88,6 +90,26 @@ def _cases_rev(cfg, quick):
                 out.append(({"ball_diameter": _si(v), "orientation": o},
                             {"agglomerate.ball_diameter": _si(v), "agglomerate.orientation": o}, False))
     return out
+
+
+def lattice_offset_for(seed: int) -> dict:
+    """Override of a seeded lattice offset, uniform in one ball diameter along each axis."""
+    off = np.random.default_rng(seed).uniform(0.0, 1.0, 3)
+    return {"agglomerate.lattice_offset": tuple(round(float(x), 6) for x in off)}
+
+
+def _cases_rev_offsets(cfg, quick):
+    # the REV ball diameters on the lattice builder at 0°, each carved from `realisations`
+    # lattices shifted at random against the sphere: σ_f is set by the facets the platens meet
+    # (Agglomerate.pole_balls), so one carving per d_e cannot show whether σ_f settles
+    # Fig. IV.10's d_e for d = 7.5 mm, scaled with the config's d (the same ball counts)
+    k = cfg.agglomerate.diameter / 7.5e-3
+    d = [k * v for v in np.geomspace(1.90e-3, 0.36e-3, 12)]
+    if quick:
+        d = [v for v in d if v >= 0.7e-3 * k]
+    base = {"agglomerate.builder": "lattice", "agglomerate.orientation": 0.0}
+    return [({"ball_diameter": _si(v)}, {**base, "agglomerate.ball_diameter": _si(v)}, lattice_offset_for)
+            for v in d]
 
 
 def _cases_orientation(cfg, quick):
@@ -185,6 +207,9 @@ STUDIES: dict[str, StudyDefinition] = {s.name: s for s in (
                     "σ_f against the ball number N_e at fixed d with the config's bond network ('yade': the "
                     "thesis's, bonded share varying with d_e; 'lattice': every touching pair, e.g. "
                     "single_crushing_lattice.toml), 0° and 90° HCP; does σ_f settle above ≈5000 balls?"),
+    StudyDefinition("rev_offsets", "REV over lattice offsets", "Fig. IV.10", "n_balls", None, _cases_rev_offsets,
+                    "σ_f (mean ± sd over `realisations` lattice offsets) against the ball number, lattice "
+                    "builder at 0°: the carving's pole facets, not the ball count, set a single particle's σ_f."),
     StudyDefinition("orientation", "Effect of HCP orientation", "Fig. IV.12", "orientation", None,
                     _cases_orientation, "Force–displacement curves for lattice tilts 0–90°."),
     StudyDefinition("agglomerate_size", "Buckingham π check (Eq. IV.16)", "Fig. IV.15", "diameter", None,

@@ -92,7 +92,7 @@ def _key(study: str, labels: dict, cfg_dump: dict) -> str:
 
 def study_rows(name: str, config=None, *, quick: bool = False, ball_diameter: float | None = None,
                realisations: int | None = None, seed: int = 0, max_strain: float | None = None) -> list[dict]:
-    """Ensemble rows of a study: one per case and, for flawed cases, per realisation.
+    """Ensemble rows of a study: one per case and, for flawed (or offset) cases, per realisation.
 
     Parameters
     ----------
@@ -106,7 +106,8 @@ def study_rows(name: str, config=None, *, quick: bool = False, ball_diameter: fl
     ball_diameter : float, optional
         Reference ball diameter [m], overriding the config's (and quick's).
     realisations : int, optional
-        Seeds per flawed case (default 6, quick 2; Weibull 30).
+        Seeds per flawed case, or lattice offsets per case of ``rev_offsets`` (default 6,
+        quick 2; Weibull 30).
     seed : int
         First seed: realisation r uses ``seed + r`` in every case (common random numbers).
     max_strain : float, optional
@@ -134,13 +135,15 @@ def study_rows(name: str, config=None, *, quick: bool = False, ball_diameter: fl
         raise InputError("must be a positive integer (>= 3 for weibull)", field="realisations", value=realisations)
     base = cfg.model_dump()
     rows = []
-    for case, (labels, overrides, flawed) in enumerate(study.cases(cfg, quick)):
-        for r in range(int(realisations) if flawed else 1):
+    for case, (labels, overrides, realise) in enumerate(study.cases(cfg, quick)):
+        for r in range(int(realisations) if realise else 1):
             ov = dict(overrides)
-            if flawed:
+            if callable(realise):  # e.g. a lattice offset drawn from the seed
+                ov.update(realise(seed + r))
+            elif realise:  # a flawed case: the flaws' seed
                 ov["agglomerate.seed"] = seed + r
             full = with_overrides(cfg, ov).model_dump()
-            lab = {**labels, "realisation": r} if flawed else dict(labels)
+            lab = {**labels, "realisation": r} if realise else dict(labels)
             rows.append({"key": _key(name, lab, full), "base": base, "overrides": ov, "study": name,
                          "case": case, "realisation": r,
                          "diameter": full["agglomerate"]["diameter"], **labels})

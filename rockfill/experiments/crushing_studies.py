@@ -11,6 +11,8 @@ name                      varies                                             the
 ``loading_rate``          platen speed 0.001–0.32 m/s                        Fig. IV.9
 ``ball_size``             d_e 1.90 → 0.36 mm (24 → 6433 balls, REV)          Fig. IV.10
 ``rev``                   the same + 0.33 mm, 0° and 90°, bonded share       Fig. IV.10
+``rev_offsets``           the same d_e, lattice builder, seeded lattice      Fig. IV.10
+                          offsets as realisations (mean ± sd)
 ``orientation``           HCP tilt 0°, 30°, 60°, 90°                         Fig. IV.12
 ``agglomerate_size``      d and d_e together (π groups of Eq. IV.16 fixed)   Fig. IV.15
 ``size_flaws``            d at fixed d_e, intact and 10 % deleted balls      Fig. IV.16
@@ -39,6 +41,11 @@ thesis's 6433 balls, so they are stronger and often do not split by 3 % strain
 per d_e: run it with the default config for the thesis's network and with
 ``single_crushing_lattice.toml`` for the ``lattice`` network (the same at every d_e) at its
 calibrated strength (at Table IV.3 strengths the lattice network mostly does not fail by 3 %).
+One carving per d_e cannot show a REV: σ_f follows the facets the platens meet first
+(:meth:`~rockfill.breakage.agglomerates.Agglomerate.pole_balls`, where the sphere cuts the
+layers), e.g. 6.8 MPa against ≥ 22.2 MPa for 1516 and 1509 balls carved from lattices 0.2 d_e
+apart. ``rev_offsets`` carves every d_e from ``realisations`` lattices shifted at random
+against the sphere (``agglomerate.lattice_offset``) and reports the mean and spread.
 
 Pieces: every run reports the main pieces (≥ 10 % of the volume) both as components of the
 intact bonds (``main_pieces``) and as pieces separated by open cracks

@@ -192,3 +192,27 @@ def test_assess_rev_settling_check_can_fail():
     assert not CS.assess_study("rev", runs, summary)["check_settled_at_5000"]
     figs = CS.plot_study("rev", runs, summary, {})
     assert set(figs) == {"strength"}
+
+
+def test_rev_offsets_rows_are_seeded_lattice_offsets_on_the_lattice_builder():
+    rows = CS.study_rows("rev_offsets", realisations=3, seed=5)
+    assert len(rows) == 12 * 3
+    assert {r["overrides"]["agglomerate.builder"] for r in rows} == {"lattice"}
+    offs = [r["overrides"]["agglomerate.lattice_offset"] for r in rows]
+    assert all(len(o) == 3 and all(0.0 <= x < 1.0 for x in o) for o in offs)
+    # common random numbers: realisation r has the same offset at every ball size
+    by_r = {}
+    for r, o in zip(rows, offs):
+        by_r.setdefault(r["realisation"], set()).add(o)
+    assert all(len(v) == 1 for v in by_r.values()) and len({next(iter(v)) for v in by_r.values()}) == 3
+    assert len({r["key"] for r in rows}) == len(rows)
+
+
+def test_rev_offsets_study_end_to_end(tmp_path):
+    cfg = tiny(**{"agglomerate.builder": "lattice"})
+    res = CS.run_study("rev_offsets", cfg, out_dir=tmp_path, scheduler="serial", progress=False, quick=True,
+                       realisations=2, max_strain=0.01)
+    s = res.summary
+    assert (s["n"] == 2).all() and "top_layer_balls" in res.runs
+    assert res.findings["max_balls"] == int(s["n_balls"].max())
+    assert (tmp_path / "rev_offsets_strength.png").stat().st_size > 0
