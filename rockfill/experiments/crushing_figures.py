@@ -89,6 +89,7 @@ def plot_study(name: str, runs: pd.DataFrame, summary: pd.DataFrame, curves: dic
             a3.semilogx(t["n_balls"], t["bonded_share"], "k:", lw=1)
             a3.set_ylim(0, 1.05)
             a3.set_ylabel("bonded share of touching pairs (dotted)")
+        fig.tight_layout()  # the twin axis's label would run into panel (B)
         figs["strength"] = fig
     elif name == "rev_offsets":
         fig, (a1, a2) = plt.subplots(1, 2, figsize=(11, 4.2))
@@ -103,6 +104,7 @@ def plot_study(name: str, runs: pd.DataFrame, summary: pd.DataFrame, curves: dic
         if {"top_layer_balls", "strength"} <= set(runs.columns):
             a2.plot(runs["top_layer_balls"], runs["strength"] / 1e6, "o", mfc="none")
         a2.set(xlabel="balls the top platen meets first", ylabel="σ_f [MPa]", title="(B) σ_f against the pole facet")
+        fig.tight_layout()
         figs["strength"] = fig
     elif name == "ball_size":
         fig, ax = plt.subplots(figsize=(6, 4.2))
