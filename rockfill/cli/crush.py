@@ -156,7 +156,7 @@ def study(name: Annotated[str, typer.Argument(help="Study name (rockfill crush s
           config: Annotated[Optional[Path], typer.Option(help="Reference TOML config (default: Table IV.3).")] = None,
           workers: Annotated[Optional[int], typer.Option(help="Local worker processes (default: all cores).")] = None,
           scheduler: Annotated[Optional[str], typer.Option(help="Dask scheduler address tcp://…, or 'serial'.")] = None,
-          realisations: Annotated[Optional[int], typer.Option(help="Seeds per flawed case (default 6, quick 2).")] = None,
+          realisations: Annotated[Optional[int], typer.Option(help="Seeds per flawed case, lattice offsets per case of rev_offsets (default 6, quick 2).")] = None,
           ball_diameter: Annotated[Optional[float], typer.Option(help="Reference ball diameter d_e [mm].")] = None,
           seed: int = 0, quiet: bool = False):
     """Run one parametric study (loading rate, REV, orientation, Buckingham, flaws, Weibull)."""
