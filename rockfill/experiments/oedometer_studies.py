@@ -256,5 +256,14 @@ def plot_study(results: dict, out: Path) -> list[Path]:
     ax[0, 1].set(xlabel=r"$\sigma_v$ [MPa]", ylabel="e [-]")
     ax[1, 0].set(xlabel="d [mm]", ylabel="percent finer by mass [%]")
     ax[1, 1].set(xlabel="d [mm]", ylabel=r"$N_{cum}$ (≥ d)")
+    from matplotlib.ticker import FormatStrFormatter, LogLocator, NullFormatter
+
+    # log axes spanning about a decade (e, d): label a few minor ticks plainly, or matplotlib
+    # labels every one and they overlap
+    for axis in (ax[0, 1].yaxis, ax[1, 1].xaxis, ax[1, 0].xaxis):
+        axis.set_minor_locator(LogLocator(subs=(2.0, 3.0, 5.0)))
+        axis.set_minor_formatter(FormatStrFormatter("%g"))
+    ax[0, 1].xaxis.set_minor_formatter(NullFormatter())
     ax[0, 1].legend(fontsize=7)
+    fig.tight_layout()
     return save_figure(fig, out / "study")
