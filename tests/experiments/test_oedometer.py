@@ -246,3 +246,11 @@ def test_stops_once_the_particle_count_is_reached(straight, deposit):
     capped = OedometerTest(cfg).run(deposit_cache=deposit)
     assert list(capped.curve["level"]) == [0, 1, 2]
     assert int(capped.curve["n_particles"].iloc[-1]) >= n2
+
+
+def test_study_figure_of_finished_runs(straight, tmp_path):
+    from rockfill.experiments.oedometer_studies import plot_study
+
+    res, _ = straight
+    files = plot_study({"a": res, "b": res}, tmp_path)
+    assert {p.suffix for p in files} == {".png", ".svg"} and all(p.stat().st_size > 10_000 for p in files)
