@@ -3,6 +3,7 @@
     python validation/oedometer_thesis.py --quick        # minutes: d_n = 2.5 mm, 80 balls, to 4 MPa
     python validation/oedometer_thesis.py                # d_n = 2.5 mm, 600 balls, to 16 MPa
     python validation/oedometer_thesis.py --sizes --criteria   # + three sizes, + five criteria (hours)
+    python validation/oedometer_thesis.py --params --reuse dn2.5mm=DIR   # Table V.4 cases 2-12 (hours)
     python validation/oedometer_thesis.py --reuse dn2.5mm=/tmp/full --reuse dn2.5mm_nobreak=/tmp/nb
                                          # checks of finished runs (folders written by
                                          # OedometerResult.write: benchmark --out, studies)
@@ -145,11 +146,81 @@ def parse_reuse(items) -> dict:
     return out
 
 
+def params_checks(reference, base, a, out, reuse):
+    """Table V.4 (Figs. V.9-V.11): the thesis's statements on q_s, M_s and M_t, checked.
+
+    Yield and breakage against q_s (Fig. V.9), the NCL and breakage against M_s (Fig. V.10),
+    yield and breakage against M_t (Fig. V.11). Runs stop at ``--params-particles``
+    particles, so comparisons are made at stresses every run of a series reached.
+    """
+    from rockfill.experiments.oedometer_studies import TABLE_V4
+
+    cap = {} if a.quick else {"loading.max_particles": a.params_particles}
+    cases = {k: v | {"loading.final_stress": a.final} | cap for k, v in TABLE_V4.items() if k != "case01_reference"}
+    rp = run_or_reuse(cases, base, out_dir=out / "params", quick=a.quick, reuse=reuse)
+    rp = {"case01_reference": reference, **rp}
+    sy = {}
+    print("case               yield [MPa]  σ_v end [MPa]  e end   particles")
+    for k, v in rp.items():
+        try:
+            sy[k] = find_yield_point(v.record, axes="semilog").stress
+        except Exception:  # too few levels
+            sy[k] = float("nan")
+        c = v.curve
+        print(f"{k:18s} {sy[k] / 1e6:11.2f}  {c['sigma_v'].iloc[-1] / 1e6:13.2f}  {c['e'].iloc[-1]:.3f}  "
+              f"{int(c['n_particles'].iloc[-1]):9d}")
+    ref = "case01_reference"
+
+    def at(k, stress, col):
+        c = rp[k].curve
+        c = c[c["level"] > 0]
+        if stress > float(c["sigma_v"].iloc[-1]) * (1 + 1e-9):
+            return float("nan")  # the run stopped earlier (particle cap)
+        return float(np.interp(np.log(stress), np.log(c["sigma_v"]), c[col]))
+
+    def monotone(values, label, sign=1, strict=True):
+        d = sign * np.diff(values)
+        ok = None if np.isnan(values).any() else bool(np.all(d > 0) if strict else np.all(d >= 0))
+        line(label, ok, " → ".join(f"{v:.4g}" for v in values))
+
+    qs = ["case02_qs5", "case03_qs10", ref, "case04_qs30"]
+    mss = ["case05_Ms0.5", "case06_Ms1.5", ref, "case07_Ms4.5", "case08_Ms6"]
+    mts = ["case09_Mt0", ref, "case10_Mt0.6", "case11_Mt1.0", "case12_Mt1.5"]
+    # Fig. V.9: "when the initial strength q_s increases, the yield point appears at higher
+    # level of stress"; "samples with small q_s suffer more breakage under the same stress"
+    monotone([sy[k] / 1e6 for k in qs], "yield [MPa] rises with q_s (5, 10, 15.37, 30 MPa)")
+    s_q = min(float(rp[k].curve["sigma_v"].iloc[-1]) for k in qs)
+    monotone([at(k, s_q, "n_particles") for k in qs],
+             f"particles at {s_q / 1e6:.2f} MPa fall with q_s", sign=-1)
+    # Fig. V.10: M_s has "no pronounced effect" on the NCL, but small M_s breaks more
+    s_m = min(9e6, *(float(rp[k].curve["sigma_v"].iloc[-1]) for k in mss))
+    grid = np.geomspace(1e6, s_m, 6)
+    spread = max(float(np.ptp([at(k, g, "e") for k in mss]) / np.mean([at(k, g, "e") for k in mss])) for g in grid)
+    line("M_s (0.5-6) barely moves the NCL (e within 10 % from 1 MPa on)", bool(spread < 0.10), f"max spread {spread:.1%}")
+    monotone([at(k, s_m, "n_particles") for k in mss], f"particles at {s_m / 1e6:.2f} MPa do not rise with M_s",
+             sign=-1, strict=False)
+    # Fig. V.11: M_t raises the stiffness and the post-yield NCL, and restrains breakage
+    monotone([sy[k] / 1e6 for k in mts], "yield [MPa] rises with M_t (0, 0.3, 0.6, 1.0, 1.5)")
+    s_t = min(10e6, *(float(rp[k].curve["sigma_v"].iloc[-1]) for k in mts))
+    monotone([at(k, s_t, "n_particles") for k in mts], f"particles at {s_t / 1e6:.2f} MPa fall with M_t", sign=-1)
+    try:
+        from rockfill.experiments.oedometer_studies import plot_study
+
+        plot_study(rp, out / "params")
+    except Exception as exc:  # a figure is not a check
+        print(f"         figure not written: {type(exc).__name__}: {exc}")
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--quick", action="store_true")
     ap.add_argument("--sizes", action="store_true")
     ap.add_argument("--criteria", action="store_true")
+    ap.add_argument("--params", action="store_true",
+                    help="Table V.4: q_s, M_s, M_t varied (cases 2-12; case 1 is dn2.5mm), runs capped at "
+                         "--params-particles")
+    ap.add_argument("--params-particles", type=int, default=3000,
+                    help="--params: stop each case at this particle count (or at --final)")
     ap.add_argument("--final", type=float, default=None,
                     help="final σ_v of the d_n = 2.5 mm run [Pa] (16e6; --quick: 4e6); the 5 and 10 mm runs "
                          "stop at the same σ_v/σ_0")
@@ -243,6 +314,10 @@ def main(argv=None):
                  f"D = {f.D:.2f}, r² = {f.r2:.3f}")
     else:
         line("criteria comparison", None, "run with --criteria")
+    if a.params:
+        params_checks(r, base, a, out, reuse)
+    else:
+        line("parametric study (Table V.4)", None, "run with --params")
     print(f"total {time.perf_counter() - t0:.0f} s")
     return 0
 
