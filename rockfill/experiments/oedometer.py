@@ -285,7 +285,6 @@ class OedometerTest:
         levels = c.levels()
         rows = dict(curve=[], gradation=[], cn=[], particle_stress=[])
         start = 0
-        t_wall0 = _time.perf_counter()
         if resume:
             if ck is None or not (ck / "state.json").exists():
                 raise InputError("no checkpoint to resume from", source=str(ck), field="checkpoint")

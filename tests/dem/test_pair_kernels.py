@@ -4,7 +4,6 @@ import numba
 import numpy as np
 import pytest
 
-from rockfill.dem.kernels import detect as KD
 from rockfill.dem.kernels import forces as KF
 from rockfill.dem.laws.linear import LinearLaw
 from rockfill.dem.materials import Material, pack_materials

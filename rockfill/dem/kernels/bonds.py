@@ -13,8 +13,6 @@ on any thread count.
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 from numba import prange
 

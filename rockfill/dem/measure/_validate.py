@@ -71,18 +71,14 @@ def _contacts_iv(n, i, j, contact_points=None, forces=None, source="contacts"):
                              field="j", row=row + 1, value=int(j[row]),
                              allowed=f"0..{n - 1} (≠ i), or < 0 for a wall")
     out = [i, j]
-    if contact_points is not None:
-        cp = _float_array(contact_points, "contact_points", (3,), source)
-        if cp.shape[0] != m:
-            raise InputError("contact_points must have one row per contact", source=source,
-                             field="contact_points", value=cp.shape[0], allowed=str(m))
-        out.append(cp)
-    if forces is not None:
-        f = _float_array(forces, "forces", (3,), source)
-        if f.shape[0] != m:
-            raise InputError("forces must have one row per contact", source=source,
-                             field="forces", value=f.shape[0], allowed=str(m))
-        out.append(f)
+    for name, value in (("contact_points", contact_points), ("forces", forces)):
+        if value is None:
+            continue
+        a = _float_array(value, name, (3,), source)
+        if a.shape[0] != m:
+            raise InputError(f"{name} must have one row per contact", source=source, field=name,
+                             value=a.shape[0], allowed=str(m))
+        out.append(a)
     return out
 
 
