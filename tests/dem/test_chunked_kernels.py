@@ -23,6 +23,30 @@ from rockfill.dem.state import ContactList
 
 
 @numba.njit
+def _relative_velocity(vel, w, i, j, ri, rj, alpha, nx, ny, nz):
+    # YADE's avoidGranularRatcheting: α(v_j - v_i) - (R_j ω_j + R_i ω_i) × n
+    wx = rj * w[j, 0] + ri * w[i, 0]
+    wy = rj * w[j, 1] + ri * w[i, 1]
+    wz = rj * w[j, 2] + ri * w[i, 2]
+    return (alpha * (vel[j, 0] - vel[i, 0]) - (wy * nz - wz * ny),
+            alpha * (vel[j, 1] - vel[i, 1]) - (wz * nx - wx * nz),
+            alpha * (vel[j, 2] - vel[i, 2]) - (wx * ny - wy * nx))
+
+
+@numba.njit
+def _add_to_bodies(pos, i, j, g, cp, out_f, out_t):
+    # -g on i, +g on j, torques about each centre, component by component
+    for body, sign in ((i, -1.0), (j, 1.0)):
+        h = (sign * g[0], sign * g[1], sign * g[2])
+        lx, ly, lz = cp[0] - pos[body, 0], cp[1] - pos[body, 1], cp[2] - pos[body, 2]
+        for k in range(3):
+            out_f[body, k] += h[k]
+        out_t[body, 0] += ly * h[2] - lz * h[1]
+        out_t[body, 1] += lz * h[0] - lx * h[2]
+        out_t[body, 2] += lx * h[1] - ly * h[0]
+
+
+@numba.njit
 def _pair_reference(law, pos, vel, w, rad, mass, mat, mats, ci, cj, real, params, deltas, normal, cpoint, fn_a,
                     fs, force, dt, out_f, out_t):
     out_f[:] = 0.0
@@ -57,13 +81,7 @@ def _pair_reference(law, pos, vel, w, rad, mass, mat, mats, ci, cj, real, params
             o = normal[c]
             spin = 0.5 * dt * (o[0] * (w[i, 0] + w[j, 0]) + o[1] * (w[i, 1] + w[j, 1]) + o[2] * (w[i, 2] + w[j, 2]))
             f0 = rotate_shear(fs[c, 0], fs[c, 1], fs[c, 2], o[0], o[1], o[2], nx, ny, nz, spin)
-        alpha = rs * inv
-        wx = rj * w[j, 0] + ri * w[i, 0]
-        wy = rj * w[j, 1] + ri * w[i, 1]
-        wz = rj * w[j, 2] + ri * w[i, 2]
-        vrx = alpha * (vel[j, 0] - vel[i, 0]) - (wy * nz - wz * ny)
-        vry = alpha * (vel[j, 1] - vel[i, 1]) - (wz * nx - wx * nz)
-        vrz = alpha * (vel[j, 2] - vel[i, 2]) - (wx * ny - wy * nx)
+        vrx, vry, vrz = _relative_velocity(vel, w, i, j, ri, rj, rs * inv, nx, ny, nz)
         lever = ri - 0.5 * delta
         cp = (pos[i, 0] + lever * nx, pos[i, 1] + lever * ny, pos[i, 2] + lever * nz)
         vn = vrx * nx + vry * ny + vrz * nz
@@ -79,14 +97,7 @@ def _pair_reference(law, pos, vel, w, rad, mass, mat, mats, ci, cj, real, params
         for k in range(3):
             cpoint[c, k] = cp[k]
             force[c, k] = g[k]
-        for body, sign in ((i, -1.0), (j, 1.0)):
-            h = (sign * g[0], sign * g[1], sign * g[2])
-            lx, ly, lz = cp[0] - pos[body, 0], cp[1] - pos[body, 1], cp[2] - pos[body, 2]
-            for k in range(3):
-                out_f[body, k] += h[k]
-            out_t[body, 0] += ly * h[2] - lz * h[1]
-            out_t[body, 1] += lz * h[0] - lx * h[2]
-            out_t[body, 2] += lx * h[1] - ly * h[0]
+        _add_to_bodies(pos, i, j, g, cp, out_f, out_t)
 
 
 @numba.njit
@@ -113,13 +124,7 @@ def _bond_reference(law, pos, vel, w, rad, bi, bj, state, fresh, kn, ks, tanphi,
             o = normal[c]
             spin = 0.5 * dt * (o[0] * (w[i, 0] + w[j, 0]) + o[1] * (w[i, 1] + w[j, 1]) + o[2] * (w[i, 2] + w[j, 2]))
             f0 = rotate_shear(fs[c, 0], fs[c, 1], fs[c, 2], o[0], o[1], o[2], nx, ny, nz, spin)
-        alpha = rs * inv
-        wx = rj * w[j, 0] + ri * w[i, 0]
-        wy = rj * w[j, 1] + ri * w[i, 1]
-        wz = rj * w[j, 2] + ri * w[i, 2]
-        vrx = alpha * (vel[j, 0] - vel[i, 0]) - (wy * nz - wz * ny)
-        vry = alpha * (vel[j, 1] - vel[i, 1]) - (wz * nx - wx * nz)
-        vrz = alpha * (vel[j, 2] - vel[i, 2]) - (wx * ny - wy * nx)
+        vrx, vry, vrz = _relative_velocity(vel, w, i, j, ri, rj, rs * inv, nx, ny, nz)
         vn = vrx * nx + vry * ny + vrz * nz
         tx = f0[0] - ks[c] * (vrx - vn * nx) * dt
         ty = f0[1] - ks[c] * (vry - vn * ny) * dt
@@ -143,14 +148,7 @@ def _bond_reference(law, pos, vel, w, rad, bi, bj, state, fresh, kn, ks, tanphi,
         if new == GONE:
             gone += 1
             continue
-        for body, sign in ((i, -1.0), (j, 1.0)):
-            h = (sign * g[0], sign * g[1], sign * g[2])
-            lx, ly, lz = cp[0] - pos[body, 0], cp[1] - pos[body, 1], cp[2] - pos[body, 2]
-            for k in range(3):
-                out_f[body, k] += h[k]
-            out_t[body, 0] += ly * h[2] - lz * h[1]
-            out_t[body, 1] += lz * h[0] - lx * h[2]
-            out_t[body, 2] += lx * h[1] - ly * h[0]
+        _add_to_bodies(pos, i, j, g, cp, out_f, out_t)
     return gone
 
 
