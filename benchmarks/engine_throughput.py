@@ -4,11 +4,14 @@
     python benchmarks/engine_throughput.py --big      # 100 000 spheres
     python benchmarks/engine_throughput.py --no-yade
     python benchmarks/engine_throughput.py --spin     # OpenMP workers spin (ROCKFILL_OMP_SPIN=1): a machine given over to it
+    python benchmarks/engine_throughput.py --lammps   # + LAMMPS on one thread (pip install lammps; apt libmpich12)
 
 Prints steps/s, particle-steps/s and contact updates/s (touching contacts × steps / s, wall
 clock) and contact updates per CPU-second (process CPU time of all threads, LAMMPS's
 measure; far less sensitive than wall clock to other jobs on a shared machine). With
-``--repeat k`` each figure is the best of ``k`` runs of ``--steps`` steps, YADE's too.
+``--repeat k`` each figure is the best of ``k`` runs of ``--steps`` steps, YADE's too; with
+``--rounds r`` the codes take turns ``r`` times and each keeps its best (on a machine whose
+speed drifts over minutes, one code could otherwise run in a slow spell and the other not).
 Two scenes (``--scenes``), each in a box of planes whose top plane moves down:
 
 * ``fcc``: a jittered face-centred cubic lattice with radii overlapping their 12
@@ -24,7 +27,10 @@ Rows are put in Morton order (``Scene.sort_spatially``) before the run, for both
 
 With YADE (``yade`` on PATH) the same spheres, walls, law and time step run in
 ``yade -n -x`` and the ratios are printed (contact updates per wall-clock second and per
-CPU-second; with ``-j 1`` YADE's process CPU time is its one thread's). Contacts are
+CPU-second; with ``-j 1`` YADE's process CPU time is its one thread's). With ``--lammps`` the
+same spheres, box, time step and skin run in LAMMPS's GRANULAR package on one thread
+(``gran/hooke/history`` or ``gran/hertz/history``; see ``benchmarks/lammps_granular.py`` for
+how the laws and walls are matched); LAMMPS quotes contact updates per CPU-second. Contacts are
 sphere–sphere plus sphere–wall for both codes (YADE's count of real interactions).
 On a machine shared with other jobs, compare the CPU-second figures, and give the load
 average printed with them. YADE runs with its own OpenMP defaults (its workers spin),
@@ -200,7 +206,7 @@ def time_rockfill(law_name, n, threads, steps, repeat=1, scene="fcc", sort=True)
         cpu = min(cpu, time.process_time() - c0)
     # sphere-sphere + sphere-wall, as YADE's count of real interactions
     nc = int(s.pairs.real.sum()) + int(s.wall_pairs.real.sum())
-    return dict(steps_per_s=steps / wall, particle_steps=s.particles.n * steps / wall,
+    return dict(steps_per_s=steps / wall, particle_steps=s.particles.n * steps / wall, spheres=s.particles.n,
                 contacts=nc, sphere_contacts=int(s.pairs.real.sum()), contact_updates=nc * steps / wall,
                 cpu_contact_updates=nc * steps / cpu, rebuilds=s.detector.builds - b0, dt=s.dt)
 
@@ -280,6 +286,41 @@ def time_yade(law_name, n, threads, steps, skin, dt, repeat=1, scene="fcc", sort
         return None
 
 
+def measure_round(a, law, n, thr, steps, scene):
+    """One round: rockfill, then YADE (unless ``--no-yade``), then LAMMPS (``--lammps``, one thread)."""
+    out = {"rockfill": time_rockfill(law, n, thr, steps, a.repeat, scene, not a.no_sort)}
+    r = out["rockfill"]
+    if not a.no_yade:
+        s, *_ = build_scene(law, n, thr, scene, sort=not a.no_sort)
+        out["yade"] = time_yade(law, n, thr, max(50, steps // 5), s.skin, r["dt"], a.repeat, scene, not a.no_sort)
+    if a.lammps and thr == 1:
+        from lammps_granular import time_lammps
+
+        s, pos, rad, lo, hi = build_scene(law, n, thr, scene, sort=not a.no_sort)
+        out["lammps"] = time_lammps(law, pos, rad, lo, hi, steps=steps, skin=s.skin, dt=r["dt"], repeat=a.repeat)
+    return out
+
+
+def _better(a, b):
+    """The faster of two results of one code (by wall clock; the CPU figure is the best of both)."""
+    if a is None or b is None:
+        return a or b
+    best = dict(b if b["contact_updates"] > a["contact_updates"] else a)
+    best["cpu_contact_updates"] = max(a.get("cpu_contact_updates", math.nan), b.get("cpu_contact_updates", math.nan))
+    return best
+
+
+def _row(scene, engine, law, thr, x, ref, rebuilds=None):
+    cpu = x.get("cpu_contact_updates", math.nan)
+    line = (f"{scene:6} {engine:8} {law:7} {thr:3d} {x['contacts']:9d} {x['steps_per_s']:9.1f} "
+            f"{x['steps_per_s'] * ref['spheres'] / 1e6:10.2f} {x['contact_updates'] / 1e6:7.2f} "
+            f"{cpu / 1e6:8.2f} {rebuilds if rebuilds is not None else '-':>8}")
+    if engine != "rockfill":
+        line += (f"  ratio rockfill/{engine} = {ref['contact_updates'] / x['contact_updates']:.1f} wall, "
+                 f"{ref['cpu_contact_updates'] / cpu:.1f} CPU")
+    return line
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--big", action="store_true", help="100 000 spheres instead of 10 000")
@@ -288,15 +329,27 @@ def main(argv=None):
     ap.add_argument("--threads", default="1,2")
     ap.add_argument("--laws", default="linear,hertz")
     ap.add_argument("--no-yade", action="store_true")
+    ap.add_argument("--lammps", action="store_true",
+                    help="also run the scene in LAMMPS (pip install lammps; Debian's libmpich12), one thread")
     ap.add_argument("--spin", action="store_true",
                     help="rockfill's OpenMP workers spin before they sleep (ROCKFILL_OMP_SPIN=1, for a machine "
                          "given over to the run; YADE's OpenMP spins by default)")
     ap.add_argument("--repeat", type=int, default=1, help="best of this many timed runs")
+    ap.add_argument("--rounds", type=int, default=1,
+                    help="run the codes one after the other this many times, keeping each one's best (on a "
+                         "machine whose speed drifts, so that every code meets its fast spells)")
     ap.add_argument("--scenes", default="fcc,random", help="fcc (jittered lattice), random (porosity 0.38)")
     ap.add_argument("--random-big", action="store_true", help="build the random pack for N > 50 000 too")
     ap.add_argument("--no-sort", action="store_true",
                     help="keep the packs' row order (default: Morton order, Scene.sort_spatially, for both codes)")
     a = ap.parse_args(argv)
+    if a.lammps:
+        sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+        from lammps_granular import lammps_available
+
+        if not lammps_available():
+            raise SystemExit("--lammps: the lammps module does not load (pip install lammps; apt-get install -y "
+                             "libmpich12)")
     if a.spin:
         if "rockfill" in sys.modules:
             raise SystemExit("--spin must be set before rockfill is imported")
@@ -318,20 +371,15 @@ def main(argv=None):
         print(head)
         for law in a.laws.split(","):
             for thr in (int(t) for t in a.threads.split(",")):
-                r = time_rockfill(law, n, thr, steps, a.repeat, scene, not a.no_sort)
-                print(f"{scene:6} {'rockfill':8} {law:7} {thr:3d} {r['contacts']:9d} {r['steps_per_s']:9.1f} "
-                      f"{r['particle_steps'] / 1e6:10.2f} {r['contact_updates'] / 1e6:7.2f} "
-                      f"{r['cpu_contact_updates'] / 1e6:8.2f} {r['rebuilds']:8d}", flush=True)
-                if not a.no_yade:
-                    s, *_ = build_scene(law, n, thr, scene, sort=not a.no_sort)
-                    y = time_yade(law, n, thr, max(50, steps // 5), s.skin, r["dt"], a.repeat, scene, not a.no_sort)
-                    if y is not None:
-                        cpu = y.get("cpu_contact_updates", math.nan)
-                        print(f"{scene:6} {'yade':8} {law:7} {thr:3d} {y['contacts']:9d} {y['steps_per_s']:9.1f} "
-                              f"{y['steps_per_s'] * n / 1e6:10.2f} {y['contact_updates'] / 1e6:7.2f} "
-                              f"{cpu / 1e6:8.2f} {'-':>8}  ratio rockfill/yade = "
-                              f"{r['contact_updates'] / y['contact_updates']:.1f} wall, "
-                              f"{r['cpu_contact_updates'] / cpu:.1f} CPU", flush=True)
+                best = {}
+                for _ in range(a.rounds):
+                    for name, x in measure_round(a, law, n, thr, steps, scene).items():
+                        best[name] = _better(best.get(name), x)
+                r = best["rockfill"]
+                print(_row(scene, "rockfill", law, thr, r, r, rebuilds=r["rebuilds"]), flush=True)
+                for name in ("yade", "lammps"):
+                    if best.get(name) is not None:
+                        print(_row(scene, name, law, thr, best[name], r), flush=True)
     wait = ", ".join(f"{k}={os.environ[k]}" for k in ("OMP_WAIT_POLICY", "GOMP_SPINCOUNT") if k in os.environ)
     print(f"numba threading layer: {numba.threading_layer()} ({wait or 'library defaults'}); YADE with its own "
           f"OpenMP defaults; load average at the end {os.getloadavg()[0]:.2f}")
