@@ -70,7 +70,7 @@ def _cases_ball_size(cfg, quick):
     return [({"ball_diameter": _si(v)}, {"agglomerate.ball_diameter": _si(v)}, False) for v in d]
 
 
-#: REV study (``rev``): the ball diameters of Fig. IV.10 plus a finer one [m] (≈8.3k balls), and
+#: REV studies (``rev``, ``rev_offsets``): the ball diameters of Fig. IV.10 plus a finer one [m] (≈8.3k balls), and
 #: the 90° HCP as a second realisation from this ball diameter up [m] (the cheap cases, ≤ ≈1500 balls).
 #: ``REV_EXTRA_BALL_DIAMETER = None`` leaves the finer case out (it costs 1.4 × the 6433-ball run).
 REV_EXTRA_BALL_DIAMETER: float | None = 0.33e-3
@@ -107,6 +107,10 @@ def _cases_rev_offsets(cfg, quick):
     d = [k * v for v in np.geomspace(1.90e-3, 0.36e-3, 12)]
     if quick:
         d = [v for v in d if v >= 0.7e-3 * k]
+    elif REV_EXTRA_BALL_DIAMETER:
+        # a finer carving (≈8.3k balls), so that the thesis's "settles from ≈5000 balls" has a
+        # point beyond 6433
+        d.append(k * REV_EXTRA_BALL_DIAMETER)
     base = {"agglomerate.builder": "lattice", "agglomerate.orientation": 0.0}
     return [({"ball_diameter": _si(v)}, {**base, "agglomerate.ball_diameter": _si(v)}, lattice_offset_for)
             for v in d]

@@ -11,8 +11,8 @@ name                      varies                                             the
 ``loading_rate``          platen speed 0.001–0.32 m/s                        Fig. IV.9
 ``ball_size``             d_e 1.90 → 0.36 mm (24 → 6433 balls, REV)          Fig. IV.10
 ``rev``                   the same + 0.33 mm, 0° and 90°, bonded share       Fig. IV.10
-``rev_offsets``           the same d_e, lattice builder, seeded lattice      Fig. IV.10
-                          offsets as realisations (mean ± sd)
+``rev_offsets``           the same d_e + 0.33 mm, lattice builder, seeded    Fig. IV.10
+                          lattice offsets as realisations (mean ± sd)
 ``orientation``           HCP tilt 0°, 30°, 60°, 90°                         Fig. IV.12
 ``agglomerate_size``      d and d_e together (π groups of Eq. IV.16 fixed)   Fig. IV.15
 ``size_flaws``            d at fixed d_e, intact and 10 % deleted balls      Fig. IV.16

@@ -196,7 +196,9 @@ def test_assess_rev_settling_check_can_fail():
 
 def test_rev_offsets_rows_are_seeded_lattice_offsets_on_the_lattice_builder():
     rows = CS.study_rows("rev_offsets", realisations=3, seed=5)
-    assert len(rows) == 12 * 3
+    assert len(rows) == 13 * 3  # Fig. IV.10's 12 ball diameters and the finer REV_EXTRA_BALL_DIAMETER
+    sizes = sorted({r["overrides"]["agglomerate.ball_diameter"] for r in rows})
+    assert sizes[0] == pytest.approx(CS.REV_EXTRA_BALL_DIAMETER) and sizes[-1] == pytest.approx(1.90e-3)
     assert {r["overrides"]["agglomerate.builder"] for r in rows} == {"lattice"}
     offs = [r["overrides"]["agglomerate.lattice_offset"] for r in rows]
     assert all(len(o) == 3 and all(0.0 <= x < 1.0 for x in o) for o in offs)
