@@ -1,6 +1,6 @@
 """The benchmark scene of ``engine_throughput.py`` in LAMMPS (GRANULAR package), for its speed.
 
-    python benchmarks/engine_throughput.py --lammps     # adds a LAMMPS row on one thread
+    python benchmarks/engine_throughput.py --lammps     # adds a LAMMPS row on one thread (pip install -e .[bench])
 
 Not a benchmark by itself: :func:`time_lammps` writes the spheres and the box of
 ``engine_throughput.build_scene`` to a LAMMPS data file and runs this file in a fresh Python
