@@ -96,6 +96,9 @@ def plot_study(name: str, runs: pd.DataFrame, summary: pd.DataFrame, curves: dic
         t = s.sort_values("n_balls")
         a1.errorbar(t["n_balls"], t["strength_mean"] / 1e6, yerr=t["strength_std"] / 1e6, fmt="o-", capsize=3,
                     label="mean ± sd over lattice offsets")
+        if "strength_mean_crushed" in t:
+            a1.errorbar(t["n_balls"] * 1.03, t["strength_mean_crushed"] / 1e6, yerr=t["strength_std_crushed"] / 1e6,
+                        fmt="s--", capsize=3, mfc="none", label="over the carvings that crushed")
         if "strength" in runs:
             a1.plot(runs["n_balls"], runs["strength"] / 1e6, ".", color="0.5", label="single carvings")
         a1.axvline(5000, color="0.6", ls=":")

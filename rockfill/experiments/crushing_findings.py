@@ -136,6 +136,14 @@ def assess_study(name: str, runs: pd.DataFrame, summary: pd.DataFrame, curves: d
         f["max_balls"] = int(n.max())
         big = st[n >= 5000]
         f["check_settled_at_5000"] = bool(big.size > 1 and np.ptp(big) / big.mean() < 0.1)
+        if "strength_mean_crushed" in t:
+            # the same over the tests that failed by crushing (tabulate_study): slipped and
+            # unfailed carvings (small pole facets) left out, as a lab would
+            sc = t["strength_mean_crushed"].to_numpy()
+            f["n_crushed_by_n_balls"] = {int(a): int(b) for a, b in zip(n, t["n_crushed"])}
+            f["strength_mean_crushed_by_n_balls"] = {int(a): float(b) for a, b in zip(n, sc)}
+            bigc = sc[(n >= 5000) & np.isfinite(sc)]
+            f["check_settled_at_5000_crushed"] = bool(bigc.size > 1 and np.ptp(bigc) / bigc.mean() < 0.1)
     elif name == "orientation":
         o = s["orientation"].to_numpy()
         f["peak_force_by_orientation"] = dict(zip(map(float, o), map(float, pk)))

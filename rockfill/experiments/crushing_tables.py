@@ -27,7 +27,10 @@ def tabulate_study(name: str, runs: pd.DataFrame) -> pd.DataFrame:
 
     ``runs`` is the per-simulation table (one row per realisation). Columns:
     the varied values, ``n``, ``strength_mean``, ``strength_std`` [Pa], ``peak_force_mean``,
-    ``peak_force_std`` [N], ``n_balls``, ``n_bonds``, ``broken_at_peak``, ``main_pieces``.
+    ``peak_force_std`` [N], ``n_balls``, ``n_bonds``, ``broken_at_peak``, ``main_pieces``; and,
+    where the runs say whether they failed, ``n_crushed``, ``strength_mean_crushed``,
+    ``strength_std_crushed`` over the runs that failed with bonds broken at the peak (NaN where
+    none did; the std needs two).
     """
     get_study(name)
     label_cols = [c for c in runs.columns if c not in ("key", "study", "realisation")
@@ -38,6 +41,15 @@ def tabulate_study(name: str, runs: pd.DataFrame) -> pd.DataFrame:
     for q in ("strength", "peak_force", "displacement_at_peak"):
         out[f"{q}_mean"] = g[q].mean()
         out[f"{q}_std"] = g[q].std(ddof=1).fillna(0.0)
+    if {"failed", "broken_at_peak"} <= set(runs.columns):
+        # σ_f as a lab reads it: over the tests that failed by crushing. A run that did not fail
+        # by the end of its travel gives a lower bound, and a "peak" with no bond broken is a
+        # particle that moved between the frictionless platens, not a crushing load.
+        crushed = runs["failed"].astype(bool) & (runs["broken_at_peak"] > 0)
+        gc = runs[crushed].groupby("case", sort=True)["strength"]
+        out["n_crushed"] = crushed.groupby(runs["case"]).sum().astype(int)
+        out["strength_mean_crushed"] = gc.mean()
+        out["strength_std_crushed"] = gc.std(ddof=1)
     for q in ("n_balls", "n_bonds", "n_touching", "bonded_share", "top_layer_balls", "bottom_layer_balls",
               "broken_at_peak", "main_pieces", "crack_main_pieces"):
         if q in runs:

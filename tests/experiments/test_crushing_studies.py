@@ -218,3 +218,25 @@ def test_rev_offsets_study_end_to_end(tmp_path):
     assert (s["n"] == 2).all() and "top_layer_balls" in res.runs
     assert res.findings["max_balls"] == int(s["n_balls"].max())
     assert (tmp_path / "rev_offsets_strength.png").stat().st_size > 0
+
+
+def test_crushed_strength_leaves_out_slipped_and_unfailed_runs():
+    # per case: two crushing failures, one "peak" with no bond broken (the particle moved), one
+    # run that did not fail by the end of its travel (its σ_f is a lower bound)
+    runs = pd.DataFrame({
+        "key": list("abcdefgh"), "study": "rev_offsets", "case": [0] * 4 + [1] * 4, "realisation": [0, 1, 2, 3] * 2,
+        "ball_diameter": [0.36e-3] * 4 + [0.33e-3] * 4, "n_balls": [6433] * 4 + [8300] * 4,
+        "strength": [13e6, 12e6, 2.5e6, 5.5e6, 12.6e6, 12.2e6, 12.4e6, 4.0e6],
+        "peak_force": 1.0, "displacement_at_peak": 1e-4,
+        "failed": [True, True, True, False, True, True, True, False],
+        "broken_at_peak": [4000, 4800, 0, 14, 5000, 5100, 4900, 20], "main_pieces": 1})
+    s = CS.tabulate_study("rev_offsets", runs)
+    assert list(s["n_crushed"]) == [2, 3]
+    assert s["strength_mean_crushed"].tolist() == pytest.approx([12.5e6, 12.4e6])
+    assert s["strength_mean"].tolist() == pytest.approx([8.25e6, 10.3e6])
+    assert s["strength_std_crushed"].iloc[1] == pytest.approx(0.2e6)
+    f = CS.assess_study("rev_offsets", runs, s)
+    # all runs: 8.25 against 10.3 MPa is not settled; the crushed ones (12.5, 12.4) are
+    assert not f["check_settled_at_5000"] and f["check_settled_at_5000_crushed"]
+    assert f["n_crushed_by_n_balls"] == {6433: 2, 8300: 3}
+    assert set(CS.plot_study("rev_offsets", runs, s, {})) == {"strength"}
