@@ -47,6 +47,12 @@ layers), e.g. 6.8 MPa against ≥ 22.2 MPa for 1516 and 1509 balls carved from l
 apart. ``rev_offsets`` carves every d_e from ``realisations`` lattices shifted at random
 against the sphere (``agglomerate.lattice_offset``) and reports the mean and spread.
 
+Failures: every per-case table also gives σ_f over the runs that failed by crushing
+(``n_crushed``, ``strength_mean_crushed``, ``strength_std_crushed``): a run that did not fail
+by the end of its travel gives only a lower bound, and a peak with no bond broken is a particle
+that moved between the frictionless platens. Small pole facets (a few balls) do both; the
+``rev_offsets`` findings check settling with and without them.
+
 Pieces: every run reports the main pieces (≥ 10 % of the volume) both as components of the
 intact bonds (``main_pieces``) and as pieces separated by open cracks
 (``crack_main_pieces``, :func:`rockfill.breakage.fragments.find_crack_pieces`).
