@@ -4,7 +4,7 @@
     python benchmarks/engine_throughput.py --big      # 100 000 spheres
     python benchmarks/engine_throughput.py --no-yade
     python benchmarks/engine_throughput.py --spin     # OpenMP workers spin (ROCKFILL_OMP_SPIN=1): a machine given over to it
-    python benchmarks/engine_throughput.py --lammps   # + LAMMPS on one thread (pip install lammps; apt libmpich12)
+    python benchmarks/engine_throughput.py --lammps   # + LAMMPS on one thread (pip install -e .[bench]; apt libmpich12)
 
 Prints steps/s, particle-steps/s and contact updates/s (touching contacts × steps / s, wall
 clock) and contact updates per CPU-second (process CPU time of all threads, LAMMPS's
@@ -290,13 +290,16 @@ def measure_round(a, law, n, thr, steps, scene):
     """One round: rockfill, then YADE (unless ``--no-yade``), then LAMMPS (``--lammps``, one thread)."""
     out = {"rockfill": time_rockfill(law, n, thr, steps, a.repeat, scene, not a.no_sort)}
     r = out["rockfill"]
+    use_lammps = a.lammps and thr == 1
+    if a.no_yade and not use_lammps:
+        return out
+    # the skin and the spheres in the scene's row order, for the other codes
+    s, pos, rad, lo, hi = build_scene(law, n, thr, scene, sort=not a.no_sort)
     if not a.no_yade:
-        s, *_ = build_scene(law, n, thr, scene, sort=not a.no_sort)
         out["yade"] = time_yade(law, n, thr, max(50, steps // 5), s.skin, r["dt"], a.repeat, scene, not a.no_sort)
-    if a.lammps and thr == 1:
+    if use_lammps:
         from lammps_granular import time_lammps
 
-        s, pos, rad, lo, hi = build_scene(law, n, thr, scene, sort=not a.no_sort)
         out["lammps"] = time_lammps(law, pos, rad, lo, hi, steps=steps, skin=s.skin, dt=r["dt"], repeat=a.repeat)
     return out
 
@@ -330,7 +333,7 @@ def main(argv=None):
     ap.add_argument("--laws", default="linear,hertz")
     ap.add_argument("--no-yade", action="store_true")
     ap.add_argument("--lammps", action="store_true",
-                    help="also run the scene in LAMMPS (pip install lammps; Debian's libmpich12), one thread")
+                    help="also run the scene in LAMMPS (pip install -e .[bench]; Debian's libmpich12), one thread")
     ap.add_argument("--spin", action="store_true",
                     help="rockfill's OpenMP workers spin before they sleep (ROCKFILL_OMP_SPIN=1, for a machine "
                          "given over to the run; YADE's OpenMP spins by default)")
@@ -348,7 +351,7 @@ def main(argv=None):
         from lammps_granular import lammps_available
 
         if not lammps_available():
-            raise SystemExit("--lammps: the lammps module does not load (pip install lammps; apt-get install -y "
+            raise SystemExit("--lammps: the lammps module does not load (pip install -e .[bench]; apt-get install -y "
                              "libmpich12)")
     if a.spin:
         if "rockfill" in sys.modules:
