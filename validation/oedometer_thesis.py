@@ -4,6 +4,7 @@
     python validation/oedometer_thesis.py                # d_n = 2.5 mm, 600 balls, to 16 MPa
     python validation/oedometer_thesis.py --sizes --criteria   # + three sizes, + five criteria (hours)
     python validation/oedometer_thesis.py --params --reuse dn2.5mm=DIR   # Table V.4 cases 2-12 (hours)
+    python validation/oedometer_thesis.py --stiffness    # + d_n = 2.5 mm at the 10 mm sample's σ/E
     python validation/oedometer_thesis.py --reuse dn2.5mm=/tmp/full --reuse dn2.5mm_nobreak=/tmp/nb
                                          # checks of finished runs (folders written by
                                          # OedometerResult.write: benchmark --out, studies)
@@ -29,6 +30,8 @@ tables and figures under --out.
 from __future__ import annotations
 
 import argparse
+import functools
+import math
 import sys
 import time
 from pathlib import Path
@@ -43,8 +46,9 @@ from rockfill.lab.compression import find_yield_point, fit_post_yield_slope
 from rockfill.lab.fractal import developed_size_range, fractal_dimension_count
 
 
-def line(name, ok, value):
-    tag = "NOT RUN" if ok is None else ("PASS" if ok else "FAIL")
+def line(name, ok, value, info=False):
+    """One check line; ``info``: a diagnostic run's figure, printed as INFO (it checks nothing)."""
+    tag = "INFO" if info else ("NOT RUN" if ok is None else ("PASS" if ok else "FAIL"))
     print(f"{tag:8s} {name}: {value}")
     return ok
 
@@ -60,37 +64,38 @@ def local_slopes(rec, edges):
     return ", ".join(out)
 
 
-def ncl_checks(res, dn, sizes_initial_min=None):
+def ncl_checks(res, dn, sizes_initial_min=None, info=False):
     rec = res.record
+    say = functools.partial(line, info=info)
     out = {}
     sigma0 = TABLE_V2[dn].characteristic_stress
     try:
         y = find_yield_point(rec, axes="semilog")
         ratio = y.stress / sigma0
-        out["yield"] = line(f"yield σ_y/σ_0 (d_n={dn} mm) in 0.1–0.3", 0.1 <= ratio <= 0.3,
+        out["yield"] = say(f"yield σ_y/σ_0 (d_n={dn} mm) in 0.1–0.3", 0.1 <= ratio <= 0.3,
                             f"σ_y = {y.stress / 1e6:.3f} MPa (e–log σ_v), ratio {ratio:.3f}; σ_0 = {sigma0 / 1e6:.2f} MPa")
         yl = find_yield_point(rec)
         print(f"         log e–log σ_v knee: {yl.stress / 1e6:.3f} MPa, ratio {yl.stress / sigma0:.3f}")
         fit = fit_post_yield_slope(rec, yield_point=y)
-        out["slope"] = line("post-yield slope 0.54 ± 0.15", abs(fit.slope - 0.54) <= 0.15,
+        out["slope"] = say("post-yield slope 0.54 ± 0.15", abs(fit.slope - 0.54) <= 0.15,
                             f"{fit.slope:.3f} over {fit.stress_range[0] / 1e6:.2f}–{fit.stress_range[1] / 1e6:.2f} MPa")
         top = float(rec.vertical_stress[-1])
         print("         local slopes:", local_slopes(rec, np.geomspace(y.stress, top, 5)))
         out["sigma_y"] = y.stress
     except Exception as exc:  # too few points in a quick run
-        out["yield"] = line(f"yield (d_n={dn} mm)", None, f"{type(exc).__name__}: {exc}")
+        out["yield"] = say(f"yield (d_n={dn} mm)", None, f"{type(exc).__name__}: {exc}")
     d = res.diameters
     dn_m = dn * 1e-3
     top = float(sizes_initial_min) if sizes_initial_min else float(TABLE_V2[dn].grading[0])
     try:
         rng = developed_size_range(d, top=top)
         f = fractal_dimension_count(d, d_range=rng)
-        out["D"] = line("fractal D in 2.3–3.0 (N_cum, right-hand part)", 2.3 <= f.D <= 3.0,
+        out["D"] = say("fractal D in 2.3–3.0 (N_cum, right-hand part)", 2.3 <= f.D <= 3.0,
                         f"D = {f.D:.2f}, r² = {f.r2:.3f} over {rng[0] * 1e3:.2f}–{rng[1] * 1e3:.2f} mm")
         f2 = fractal_dimension_count(d, d_range=(0.1 * dn_m, 0.8 * dn_m))
         print(f"         over 0.1–0.8 d_n: D = {f2.D:.2f}, r² = {f2.r2:.3f}")
     except Exception as exc:
-        line("fractal D", None, f"{type(exc).__name__}: {exc}")
+        say("fractal D", None, f"{type(exc).__name__}: {exc}")
     return out
 
 
@@ -115,6 +120,21 @@ def nobreak_spread(curves, stresses):
               for c in curves]
         worst = max(worst, float(np.ptp(es) / np.mean(es)))
     return worst
+
+
+def stiffness_scaled(base, dn_like=10.0):
+    """Overrides of the d_n = 2.5 mm run that give it the σ/E of the ``dn_like`` sample.
+
+    Table V.2 scales q_s and σ_0 with size while Table V.3 keeps one E = 1.1 GPa, so at the
+    same σ_v/σ_0 a Hertz contact of the small sample overlaps more (δ/d ∝ (σ/E)^(2/3)). E is
+    multiplied by σ_0(2.5)/σ_0(dn_like) and the expansion time divided by the root of that
+    factor (the same growth over a ball's P-wave transit); both rounded to 3 digits, so the
+    run is E = 3.94 GPa, expansion 2.63 µs for dn_like = 10.
+    """
+    k = TABLE_V2[2.5].characteristic_stress / TABLE_V2[dn_like].characteristic_stress
+    young = float(f"{base.material.young * k:.3g}")
+    t_exp = float(f"{base.breakage.expansion_time / math.sqrt(k):.3g}")
+    return {"material.young": young, "breakage.expansion_time": t_exp}
 
 
 def run_or_reuse(variants, base, *, out_dir, quick, reuse):
@@ -230,6 +250,10 @@ def main(argv=None):
     # range reaches 0.7-0.9 mm, or the run has reached --final (q_CN: 2797 at 16 MPa)
     ap.add_argument("--criteria-particles", type=int, default=5000,
                     help="--criteria: stop each criterion's run at this particle count (or at --final)")
+    ap.add_argument("--stiffness", action="store_true",
+                    help="diagnostic: d_n = 2.5 mm again with E x σ_0(2.5)/σ_0(10) = 3.94 GPa, the σ/E of the "
+                         "10 mm sample, to the reference run's particle count; prints its yield, slope and D as "
+                         "INFO lines")
     ap.add_argument("--out", default="validation_out/oedometer")
     ap.add_argument("--reuse", action="append", default=[], metavar="NAME=DIR",
                     help="take run NAME from the finished run in DIR (repeatable)")
@@ -314,6 +338,20 @@ def main(argv=None):
                  f"D = {f.D:.2f}, r² = {f.r2:.3f}")
     else:
         line("criteria comparison", None, "run with --criteria")
+    if a.stiffness:
+        # a diagnostic, not a thesis check: is the small sample's low D the single Young's
+        # modulus of Table V.3? Stopped at the reference run's particle count, so that both
+        # gradations hold the same number of particles (the stiffer sample gets there at a
+        # lower stress)
+        over = stiffness_scaled(base) | {"loading.final_stress": a.final,
+                                         "loading.max_particles": int(c["n_particles"].iloc[-1])}
+        rs = run_or_reuse({"dn2.5mm_Escaled": over}, base, out_dir=out / "stiffness", quick=a.quick, reuse=reuse)
+        rs = rs["dn2.5mm_Escaled"]
+        cs = rs.curve
+        print(f"--- d_n = 2.5 mm with E = {rs.config.material.young / 1e9:.3g} GPa (σ_0/E of d_n = 10 mm): "
+              f"{int(cs['n_particles'].iloc[-1])} particles, {int(cs['broken_total'].iloc[-1])} breakages at "
+              f"{cs['sigma_v'].iloc[-1] / 1e6:.2f} MPa")
+        ncl_checks(rs, 2.5, info=True)
     if a.params:
         params_checks(r, base, a, out, reuse)
     else:
