@@ -5,6 +5,7 @@
     python validation/oedometer_thesis.py --sizes --criteria   # + three sizes, + five criteria (hours)
     python validation/oedometer_thesis.py --params --reuse dn2.5mm=DIR   # Table V.4 cases 2-12 (hours)
     python validation/oedometer_thesis.py --stiffness    # + d_n = 2.5 mm at the 10 mm sample's σ/E
+    python validation/oedometer_thesis.py --seeds 2,3,4 --workers 2   # + three more realisations, mean checks
     python validation/oedometer_thesis.py --reuse dn2.5mm=/tmp/full --reuse dn2.5mm_nobreak=/tmp/nb
                                          # checks of finished runs (folders written by
                                          # OedometerResult.write: benchmark --out, studies)
@@ -23,7 +24,8 @@ part (Eq. V.19, Fig. V.13b: from the most numerous fragment class up to the smal
 size, :func:`rockfill.lab.fractal.developed_size_range`; the fit over 0.1–0.8 d_n is printed
 too); yield order
 2.5 > 5 > 10 mm with no-breakage NCLs close (Fig. V.16); q_CN keeps more large particles (by mass, in the initial size range) than
-q_oct and σ_Fm (Fig. V.18a). Prints one line per check (PASS / FAIL / NOT RUN) and writes the
+q_oct and σ_Fm (Fig. V.18a); with --seeds, yield, slope and D averaged over the realisations.
+Prints one line per check (PASS / FAIL / NOT RUN) and writes the
 tables and figures under --out.
 """
 
@@ -72,11 +74,13 @@ def ncl_checks(res, dn, sizes_initial_min=None, info=False):
     try:
         y = find_yield_point(rec, axes="semilog")
         ratio = y.stress / sigma0
+        out["yield_ratio"] = ratio
         out["yield"] = say(f"yield σ_y/σ_0 (d_n={dn} mm) in 0.1–0.3", 0.1 <= ratio <= 0.3,
                            f"σ_y = {y.stress / 1e6:.3f} MPa (e–log σ_v), ratio {ratio:.3f}; σ_0 = {sigma0 / 1e6:.2f} MPa")
         yl = find_yield_point(rec)
         print(f"         log e–log σ_v knee: {yl.stress / 1e6:.3f} MPa, ratio {yl.stress / sigma0:.3f}")
         fit = fit_post_yield_slope(rec, yield_point=y)
+        out["slope_value"] = fit.slope
         out["slope"] = say("post-yield slope 0.54 ± 0.15", abs(fit.slope - 0.54) <= 0.15,
                            f"{fit.slope:.3f} over {fit.stress_range[0] / 1e6:.2f}–{fit.stress_range[1] / 1e6:.2f} MPa")
         top = float(rec.vertical_stress[-1])
@@ -90,6 +94,7 @@ def ncl_checks(res, dn, sizes_initial_min=None, info=False):
     try:
         rng = developed_size_range(d, top=top)
         f = fractal_dimension_count(d, d_range=rng)
+        out["D_value"] = f.D
         out["D"] = say("fractal D in 2.3–3.0 (N_cum, right-hand part)", 2.3 <= f.D <= 3.0,
                        f"D = {f.D:.2f}, r² = {f.r2:.3f} over {rng[0] * 1e3:.2f}–{rng[1] * 1e3:.2f} mm")
         f2 = fractal_dimension_count(d, d_range=(0.1 * dn_m, 0.8 * dn_m))
@@ -137,8 +142,11 @@ def stiffness_scaled(base, dn_like=10.0):
     return {"material.young": young, "breakage.expansion_time": t_exp}
 
 
-def run_or_reuse(variants, base, *, out_dir, quick, reuse):
-    """``run_study`` for the variants not in ``reuse`` ({name: folder}); the others are read back."""
+def run_or_reuse(variants, base, *, out_dir, quick, reuse, workers=1):
+    """``run_study`` for the variants not in ``reuse`` ({name: folder}); the others are read back.
+
+    ``workers`` > 1: the runs go side by side, one per local process.
+    """
     from rockfill.experiments.oedometer import read_result
 
     res = {}
@@ -152,7 +160,7 @@ def run_or_reuse(variants, base, *, out_dir, quick, reuse):
                   f"expansion_time {b.expansion_time}, {int(c['n_particles'].iloc[-1])} particles at "
                   f"{c['sigma_v'].iloc[-1] / 1e6:.2f} MPa")
     if todo:
-        res.update(run_study(todo, base, out_dir=out_dir, quick=quick))
+        res.update(run_study(todo, base, out_dir=out_dir, quick=quick, workers=workers))
     return {k: res[k] for k in variants}
 
 
@@ -166,6 +174,37 @@ def parse_reuse(items) -> dict:
     return out
 
 
+def seed_checks(reference, base, a, out, reuse):
+    """The d_n = 2.5 mm run over several seeds: each realisation's figures, and checks of their mean.
+
+    One realisation's yield lies near the 0.3 bound (0.22-0.33 over five seeds and two CPUs),
+    so a single run passes or fails it by chance; the thesis shows one run per case.
+    """
+    from rockfill.experiments.oedometer_studies import realisation_table
+
+    seed0 = base.sample.seed
+    extra = [k for k in dict.fromkeys(a.seeds) if k != seed0]
+    runs = run_or_reuse({f"dn2.5mm_seed{k}": {"sample.seed": k, "loading.final_stress": a.final} for k in extra},
+                        base, out_dir=out / "seeds", quick=a.quick, reuse=reuse, workers=a.workers)
+    runs = {f"dn2.5mm (seed {seed0})": reference} | runs
+    tab = realisation_table(runs, TABLE_V2[2.5].characteristic_stress, float(TABLE_V2[2.5].grading[0]))
+    print(tab.to_string(float_format=lambda v: f"{v:.4g}"))
+    out.mkdir(parents=True, exist_ok=True)
+    tab.to_csv(out / "realisations.csv")
+    n = len(tab)
+    for col, label, ok in (("yield_ratio", "yield σ_y/σ_0 in 0.1–0.3", lambda v: 0.1 <= v <= 0.3),
+                           ("slope", "post-yield slope 0.54 ± 0.15", lambda v: abs(v - 0.54) <= 0.15),
+                           ("D", "fractal D in 2.3–3.0", lambda v: 2.3 <= v <= 3.0)):
+        v = tab[col].to_numpy(float)
+        good = v[np.isfinite(v)]
+        if good.size < n:
+            line(f"{label}, mean of {n} realisations", None, f"missing in {n - good.size} run(s)")
+            continue
+        line(f"{label}, mean of {n} realisations", ok(good.mean()),
+             f"{good.mean():.3f} ± {good.std(ddof=1) if n > 1 else 0.0:.3f} (range {good.min():.3f}–{good.max():.3f}; "
+             f"{sum(ok(x) for x in good)} of {n} pass alone)")
+
+
 def params_checks(reference, base, a, out, reuse):
     """Table V.4 (Figs. V.9-V.11): the thesis's statements on q_s, M_s and M_t, checked.
 
@@ -177,7 +216,7 @@ def params_checks(reference, base, a, out, reuse):
 
     cap = {} if a.quick else {"loading.max_particles": a.params_particles}
     cases = {k: v | {"loading.final_stress": a.final} | cap for k, v in TABLE_V4.items() if k != "case01_reference"}
-    rp = run_or_reuse(cases, base, out_dir=out / "params", quick=a.quick, reuse=reuse)
+    rp = run_or_reuse(cases, base, out_dir=out / "params", quick=a.quick, reuse=reuse, workers=a.workers)
     rp = {"case01_reference": reference, **rp}
     sy = {}
     print("case               yield [MPa]  σ_v end [MPa]  e end   particles")
@@ -254,6 +293,11 @@ def main(argv=None):
                     help="diagnostic: d_n = 2.5 mm again with E x σ_0(2.5)/σ_0(10) = 3.94 GPa, the σ/E of the "
                          "10 mm sample, to the reference run's particle count; prints its yield, slope and D as "
                          "INFO lines")
+    ap.add_argument("--seeds", type=lambda t: [int(x) for x in t.split(",") if x.strip()], default=[],
+                    help="more realisations of the d_n = 2.5 mm run, e.g. 2,3,4 (the reference is the config's "
+                         "seed, 1): prints each one's yield, slope and D and checks their mean")
+    ap.add_argument("--workers", type=int, default=1,
+                    help="runs side by side, one per local process (each on one thread)")
     ap.add_argument("--out", default="validation_out/oedometer")
     ap.add_argument("--reuse", action="append", default=[], metavar="NAME=DIR",
                     help="take run NAME from the finished run in DIR (repeatable)")
@@ -265,7 +309,7 @@ def main(argv=None):
     base = size_config(2.5)
     res = run_or_reuse({"dn2.5mm": {"loading.final_stress": a.final},
                         "dn2.5mm_nobreak": {"breakage.enabled": False, "loading.final_stress": a.final}},
-                       base, out_dir=out / "main", quick=a.quick, reuse=reuse)
+                       base, out_dir=out / "main", quick=a.quick, reuse=reuse, workers=a.workers)
     r = res["dn2.5mm"]
     c = r.curve
     print(f"d_n = 2.5 mm: {int(c['n_particles'].iloc[-1])} particles, {int(c['broken_total'].iloc[-1])} breakages, "
@@ -277,6 +321,10 @@ def main(argv=None):
     e_b, e_nb = (float(np.interp(np.log(s_end), np.log(x["sigma_v"]), x["e"])) for x in (c, nb))
     line("breakage lowers e at the last common stress", bool(e_b < e_nb),
          f"e = {e_b:.3f} vs {e_nb:.3f} without breakage at {s_end / 1e6:.2f} MPa")
+    if a.seeds:
+        seed_checks(r, base, a, out, reuse)
+    else:
+        line("mean over realisations (d_n = 2.5 mm)", None, "run with --seeds 2,3,4")
     if a.sizes:
         sy, nbc = [], []
         for dn in (2.5, 5.0, 10.0):
@@ -288,7 +336,8 @@ def main(argv=None):
                 inc = {"loading.increment": final_stress_for(dn, QUICK["loading.increment"])} if a.quick else {}
                 nobreak = {"breakage.enabled": False, "loading.final_stress": a.final}
                 rs = run_or_reuse({f"dn{dn:g}mm": {"loading.final_stress": fin} | inc, f"dn{dn:g}mm_nobreak": nobreak},
-                                  size_config(dn), out_dir=out / "sizes", quick=a.quick, reuse=reuse)
+                                  size_config(dn), out_dir=out / "sizes", quick=a.quick, reuse=reuse,
+                                  workers=a.workers)
                 nbd = rs[f"dn{dn:g}mm_nobreak"].curve
                 print(f"--- d_n = {dn:g} mm (to {fin / 1e6:.2f} MPa)")
                 checks = ncl_checks(rs[f"dn{dn:g}mm"], dn)
@@ -307,7 +356,7 @@ def main(argv=None):
         cap = {} if a.quick else {"loading.max_particles": a.criteria_particles}
         rc = run_or_reuse({k: {"breakage.criterion": k, "loading.final_stress": a.final} | cap
                            for k in ("q_cn", "q_oct", "sigma_fm", "sigma1", "p")}, base,
-                          out_dir=out / "criteria", quick=a.quick, reuse=reuse)
+                          out_dir=out / "criteria", quick=a.quick, reuse=reuse, workers=a.workers)
         big = {k: int((v.diameters >= 0.5 * 2.5e-3).sum()) for k, v in rc.items()}
         top = float(TABLE_V2[2.5].grading[0])
         # "large particles" as Fig. V.18a shows them: the mass still in the initial size
@@ -345,7 +394,8 @@ def main(argv=None):
         # lower stress)
         over = stiffness_scaled(base) | {"loading.final_stress": a.final,
                                          "loading.max_particles": int(c["n_particles"].iloc[-1])}
-        rs = run_or_reuse({"dn2.5mm_Escaled": over}, base, out_dir=out / "stiffness", quick=a.quick, reuse=reuse)
+        rs = run_or_reuse({"dn2.5mm_Escaled": over}, base, out_dir=out / "stiffness", quick=a.quick, reuse=reuse,
+                          workers=a.workers)
         rs = rs["dn2.5mm_Escaled"]
         cs = rs.curve
         print(f"--- d_n = 2.5 mm with E = {rs.config.material.young / 1e9:.3g} GPa (σ_0/E of d_n = 10 mm): "

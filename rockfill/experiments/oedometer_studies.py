@@ -8,7 +8,10 @@ results are written as CSV tables and thesis-style figures:
 * :func:`parametric_study` — q_s, M_s, M_t of Table V.4 (Figs. V.9–V.11);
 * :func:`criteria_study` — q_CN, q_oct, σ_Fm, σ_1, p (Figs. V.17–V.21);
 * :func:`compare_runs` — two runs of one sample (density scaling on and off);
-* :func:`average_runs` — the seed average of runs of one setup (for :func:`compare_runs`).
+* :func:`average_runs` — the seed average of runs of one setup (for :func:`compare_runs`);
+* :func:`realisation_table` — yield, slope and fractal D of each realisation of one setup.
+
+``run_study(..., workers=k)`` runs the variants side by side in ``k`` local processes.
 
 ``quick=True`` shrinks every run (:data:`QUICK`): fewer balls, lower final stress, faster
 platen and deposition; meant for smoke runs, not for the thesis's numbers.
@@ -51,13 +54,42 @@ def _variant(base: OedometerConfig, name: str, over: dict, quick: bool, out: Pat
     return with_overrides(base, o)
 
 
+def run_variant(config: dict, folder: str, deposit: str) -> dict:
+    """Run one oedometer config (a dumped :class:`OedometerConfig`) and write its tables to ``folder``.
+
+    The task of a parallel :func:`run_study` (top level and JSON-able, for Dask workers);
+    the checkpoint goes to ``folder/checkpoint``, the deposited sample to the shared
+    ``deposit`` cache.
+    """
+    cfg = OedometerConfig.model_validate(config)
+    res = OedometerTest(cfg).run(checkpoint=Path(folder) / "checkpoint", deposit_cache=Path(deposit))
+    res.write(folder)
+    return {"folder": str(folder), "n_particles": int(res.curve["n_particles"].iloc[-1])}
+
+
 def run_study(variants: dict, base: OedometerConfig | None = None, *, out_dir="oedometer_study", quick=False,
-              progress=None) -> dict[str, OedometerResult]:
-    """Run named variants ``{name: overrides}`` of ``base``; write each run's tables and a joint curve table."""
+              progress=None, workers: int = 1) -> dict[str, OedometerResult]:
+    """Run named variants ``{name: overrides}`` of ``base``; write each run's tables and a joint curve table.
+
+    ``workers`` > 1 runs the variants side by side, one per local process (one thread each,
+    :func:`rockfill.sweep.ensemble.run_ensemble`), and reads them back from their folders
+    (the per-breakage event log is then not kept: :func:`read_result`); ``progress`` is only
+    called by serial runs. Each run's results do not depend on ``workers``.
+    """
     base = OedometerConfig() if base is None else base
     out = Path(out_dir)
     results = {}
+    if workers > 1 and len(variants) > 1:
+        from rockfill.experiments.oedometer import read_result
+        from rockfill.sweep.ensemble import run_ensemble
+
+        rows = [dict(key=name, config=_variant(base, name, over, quick, out).model_dump(mode="json"),
+                     folder=str(out / name), deposit=str(out / "deposit")) for name, over in variants.items()]
+        run_ensemble(run_variant, rows, n_workers=min(workers, len(rows)), description=f"oedometer runs ({out})")
+        results = {name: read_result(out / name) for name in variants}
     for name, over in variants.items():
+        if name in results:
+            continue
         cfg = _variant(base, name, over, quick, out)
         # variants that differ only in breakage or load steps share one deposited sample
         res = OedometerTest(cfg).run(checkpoint=out / name / "checkpoint", progress=progress,
@@ -231,6 +263,54 @@ def average_runs(results) -> AveragedRun:
         rows.append(pd.DataFrame(dict(level=lv, size=sizes, passing_mass=pas.mean(0),
                                       passing_mass_std=pas.std(0, ddof=ddof))))
     return AveragedRun(curve, pd.concat(rows, ignore_index=True), len(results))
+
+
+def realisation_table(results: dict, characteristic_stress: float, top: float) -> pd.DataFrame:
+    """Yield, post-yield slope and fractal dimension of each run of one setup (seeded realisations).
+
+    Parameters
+    ----------
+    results : dict
+        ``{name: OedometerResult}`` (anything with ``record``, a
+        :class:`~rockfill.records.CompressionRecord`, and ``diameters`` [m]).
+    characteristic_stress : float
+        σ_0 of the sample [Pa] (Table V.2), for the yield ratio σ_y/σ_0.
+    top : float
+        Smallest initial diameter [m]: the top of the right-hand part of N_cum
+        (:func:`rockfill.lab.fractal.developed_size_range`).
+
+    Returns
+    -------
+    DataFrame
+        One row per run: ``particles``, ``sigma_v_end`` [Pa], ``yield_stress`` [Pa] (maximum
+        curvature of e against log σ_v), ``yield_ratio``, ``slope`` (−d log e / d log σ_v from
+        2 σ_y on, Eq. V.17), ``D`` and ``D_r2`` (N_cum ∝ d^(−D), Eq. V.19) over ``d_lo``–``d_hi``
+        [m]. A figure that cannot be had from a run (too few load steps, no developed range) is NaN.
+        ``DataFrame.agg(["mean", "std"])`` gives the seed average.
+    """
+    from rockfill.lab.compression import find_yield_point, fit_post_yield_slope
+    from rockfill.lab.fractal import developed_size_range, fractal_dimension_count
+
+    rows = []
+    nan = float("nan")
+    for name, r in results.items():
+        d = np.asarray(r.diameters, float)
+        row = dict(run=name, particles=int(d.size), sigma_v_end=float(r.record.vertical_stress[-1]),
+                   yield_stress=nan, yield_ratio=nan, slope=nan, D=nan, D_r2=nan, d_lo=nan, d_hi=nan)
+        try:
+            y = find_yield_point(r.record, axes="semilog")
+            row.update(yield_stress=y.stress, yield_ratio=y.stress / characteristic_stress)
+            row["slope"] = fit_post_yield_slope(r.record, yield_point=y).slope
+        except InputError:  # too few steps, or no bend yet
+            pass
+        try:
+            lo, hi = developed_size_range(d, top=top)
+            f = fractal_dimension_count(d, d_range=(lo, hi))
+            row.update(D=f.D, D_r2=f.r2, d_lo=lo, d_hi=hi)
+        except InputError:  # nothing crushed below ``top``
+            pass
+        rows.append(row)
+    return pd.DataFrame(rows).set_index("run")
 
 
 def plot_study(results: dict, out: Path) -> list[Path]:

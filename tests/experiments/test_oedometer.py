@@ -254,3 +254,17 @@ def test_study_figure_of_finished_runs(straight, tmp_path):
     res, _ = straight
     files = plot_study({"a": res, "b": res}, tmp_path)
     assert {p.suffix for p in files} == {".png", ".svg"} and all(p.stat().st_size > 10_000 for p in files)
+
+
+@pytest.mark.slow  # spawns two worker processes (~40 s)
+def test_study_runs_side_by_side_as_in_series(straight, tmp_path):
+    # two processes: each variant is the run it would be in series (the same realisation)
+    from rockfill.experiments.oedometer_studies import run_study
+
+    res, _ = straight
+    par = run_study({"a": {}, "b": {"breakage.q_s": 12e6}}, tiny(), out_dir=tmp_path, workers=2)
+    assert list(par) == ["a", "b"]
+    assert np.array_equal(par["a"].diameters, res.diameters)
+    assert np.allclose(par["a"].record.void_ratio, res.record.void_ratio, rtol=1e-5)
+    assert par["b"].config.breakage.q_s == 12e6 and par["b"].diameters.size < res.diameters.size
+    assert (tmp_path / "curves.csv").exists() and (tmp_path / "a" / "summary.json").exists()
