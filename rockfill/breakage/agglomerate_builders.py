@@ -10,6 +10,7 @@ and :func:`hcp_block`. May touch :mod:`.agglomerate_record`, numpy, scipy and
 
 from __future__ import annotations
 
+import math
 from math import sqrt
 
 import numpy as np
@@ -138,8 +139,9 @@ def _lattice_bonds(index, gamma):
 
 
 def _rotation(orientation_deg, axis):
-    t = np.deg2rad(orientation_deg)
-    c, s = np.cos(t), np.sin(t)
+    # the C library's cos and sin (NumPy's differ in the last bit between CPUs)
+    t = math.radians(orientation_deg)
+    c, s = math.cos(t), math.sin(t)
     if axis == "x":
         return np.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]])
     return np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
@@ -148,7 +150,10 @@ def _rotation(orientation_deg, axis):
 def _rotate_about(points, center, orientation, axis):
     if orientation == 0.0:
         return points
-    return (points - center) @ _rotation(orientation, axis).T + center
+    # x R^T as three elementwise products (``@`` goes to OpenBLAS, whose rounding depends on the CPU)
+    x = points - center
+    r = _rotation(orientation, axis)
+    return x[:, :1] * r[:, 0] + x[:, 1:2] * r[:, 1] + x[:, 2:3] * r[:, 2] + center
 
 
 def bond_pairs_yade(positions, radii, gamma_int=1.0) -> np.ndarray:

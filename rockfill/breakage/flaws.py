@@ -19,6 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from rockfill.breakage.agglomerates import Agglomerate
+from rockfill.dem.portable import cube
 from rockfill.errors import InputError
 
 
@@ -95,7 +96,7 @@ def delete_volume_fraction(agglomerate: Agglomerate, ratio: float, *, seed=None)
         raise InputError("flaw volume ratio must be in [0, 1)", field="ratio", value=ratio,
                          allowed="0 <= ratio < 1")
     rng, label = _rng(seed)
-    vol = 4.0 / 3.0 * np.pi * agglomerate.radii**3
+    vol = 4.0 / 3.0 * np.pi * cube(agglomerate.radii)
     total = vol.sum()
     order = rng.permutation(agglomerate.n_balls)
     cum = np.concatenate([[0.0], np.cumsum(vol[order])])
@@ -198,7 +199,7 @@ def insert_flaws(agglomerate: Agglomerate, n_flaws: int, flaw_size: int, *, seed
         taken[pending] = True
     clusters = np.array(clusters, dtype=np.int64).reshape(-1, flaw_size)
     deleted = np.sort(clusters.ravel())
-    vol = 4.0 / 3.0 * np.pi * agglomerate.radii**3
+    vol = 4.0 / 3.0 * np.pi * cube(agglomerate.radii)
     ratio = float(vol[deleted].sum() / vol.sum())
     return FlawResult(
         agglomerate=agglomerate.without_balls(deleted),

@@ -49,6 +49,7 @@ from rockfill.breakage.criteria import CRITERIA, CriterionParams, detect_breakag
 from rockfill.breakage.replacement import FRAGMENT_RATIO, expansion_radii, split_particles
 from rockfill.breakage.strength import WeibullStrength
 from rockfill.dem.measure import compute_particle_stress, count_contacts, normal_force_magnitudes
+from rockfill.dem.portable import cube
 from rockfill.dem.resize import density_scaled_masses, resize_spheres
 from rockfill.errors import InputError, SimulationError
 
@@ -316,7 +317,7 @@ class BreakageProcessor:
         r = p.radius.copy()
         for e in self.expansions:
             r[self._rows(e.ids)] = e.radii[-1]
-        return float(4.0 / 3.0 * math.pi * (r ** 3).sum())
+        return float(4.0 / 3.0 * math.pi * cube(r).sum())
 
     def _rows(self, ids):
         rows = np.searchsorted(self.scene.particles.ids, ids)
@@ -327,7 +328,7 @@ class BreakageProcessor:
     def _masses(self, radius, material):
         rho = self.scene._mats[material, 2]
         if not self.settings.density_scaling:
-            return 4.0 / 3.0 * math.pi * radius ** 3 * rho
+            return 4.0 / 3.0 * math.pi * cube(radius) * rho
         return density_scaled_masses(radius, rho, self.scene._mats[material, 0], self.dt_normal,
                                      self.scene.dt_safety)
 

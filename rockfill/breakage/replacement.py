@@ -23,6 +23,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from rockfill.dem.portable import cbrt, cube, eigh_sym3
 from rockfill.errors import InputError
 
 #: fragment/parent radius ratio of a binary split with mass conserved, 2^(−1/3) ≈ 0.794
@@ -63,14 +64,14 @@ def minor_principal_axis(stress, *, tension_positive: bool = True) -> np.ndarray
     -------
     ndarray, shape (3,) or (N, 3)
         Unit vectors (sign arbitrary; for a repeated minor eigenvalue any vector of the
-        eigenspace that ``numpy.linalg.eigh`` returns).
+        eigenspace that :func:`~rockfill.dem.portable.eigh_sym3` returns).
     """
     s = np.asarray(stress, dtype=float)
     single = s.ndim == 2
     s = s.reshape(-1, 3, 3)
     if not np.all(np.isfinite(s)):
         raise InputError("stress tensor is not finite", field="stress", allowed="finite")
-    _, vec = np.linalg.eigh(0.5 * (s + np.swapaxes(s, 1, 2)))
+    _, vec = eigh_sym3(0.5 * (s + np.swapaxes(s, 1, 2)))
     # eigh sorts ascending; the least compressive is the algebraically largest when
     # tension is positive, the smallest when compression is positive
     axis = vec[:, :, 2] if tension_positive else vec[:, :, 0]
@@ -247,7 +248,7 @@ def expansion_radii(initial, final, n_steps: int, law: str = "radius") -> np.nda
     if law == "radius":
         out = r0 + (r1 - r0) * t
     elif law == "volume":
-        out = np.cbrt(r0**3 + (r1**3 - r0**3) * t)
+        out = cbrt(cube(r0) + (cube(r1) - cube(r0)) * t)
     else:
         raise InputError("unknown expansion law", field="law", value=law,
                          allowed="'radius' or 'volume'")

@@ -13,10 +13,12 @@ anchored at the sample's nominal size with Table V.2, whose ``q_s`` column is
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
 
+from rockfill.dem.portable import exp, log1p, power
 from rockfill.errors import InputError
 
 #: Weibull modulus of the thesis's rockfill (Table V.3)
@@ -119,7 +121,7 @@ def m_t_from_friction(phi_rock):
     if not np.all(np.isfinite(phi)) or np.any(phi <= 0) or np.any(phi >= np.pi / 2):
         raise InputError("friction angle must be in (0, pi/2) [rad]", field="phi_rock",
                          value=phi_rock, allowed="0 < phi < pi/2")
-    s = np.sin(phi)
+    s = np.vectorize(math.sin, otypes=[float])(phi)  # the C library's sin: the same on every CPU
     return (6.0 * s / (3.0 - s))[()]
 
 
@@ -150,7 +152,7 @@ def characteristic_strength(diameter, q0_ref: float, d_ref: float, m: float = WE
     _positive("q0_ref", q0_ref)
     _positive("d_ref", d_ref)
     _positive("m", m)
-    return (q0_ref * (d / d_ref) ** (-3.0 / m))[()]
+    return (q0_ref * power(d / d_ref, -3.0 / m))[()]
 
 
 @dataclass(frozen=True)
@@ -234,11 +236,11 @@ class WeibullStrength:
         rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
         u = rng.random(d.shape)
         # -log1p(-u) = ln(1/(1-U)) without the loss of digits for small U
-        return self.characteristic(d) * (-np.log1p(-u)) ** (1.0 / self.m)
+        return self.characteristic(d) * power(-log1p(-u), 1.0 / self.m)
 
     def survival(self, q, diameter):
         """Survival probability ``exp[−(q/q_0(d))^m]`` (Eq. V.13)."""
-        return np.exp(-(np.asarray(q, dtype=float) / self.characteristic(diameter)) ** self.m)
+        return exp(-power(np.asarray(q, dtype=float) / self.characteristic(diameter), self.m))
 
     def plot(self, ax=None, *, diameters=None):
         """Characteristic and mean strength against diameter on log–log axes."""

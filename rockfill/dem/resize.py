@@ -19,6 +19,7 @@ import numpy as np
 
 from rockfill.dem.kernels.remix import remix_pairs, remix_walls
 from rockfill.dem.materials import Material, pack_materials
+from rockfill.dem.portable import cube
 from rockfill.errors import InputError
 
 
@@ -63,7 +64,7 @@ def resize_spheres(scene, rows, radius, *, mass=None) -> None:
     if not np.all(np.isfinite(r) & (r > 0)):
         raise InputError("must be > 0", source="resize_spheres", field="radius", value=float(r.min()))
     if mass is None:
-        m = scene._mats[p.material[rows], 2] * 4.0 / 3.0 * math.pi * r ** 3
+        m = scene._mats[p.material[rows], 2] * 4.0 / 3.0 * math.pi * cube(r)
     else:
         m = np.broadcast_to(np.asarray(mass, float), rows.shape).copy()
         if not np.all(np.isfinite(m) & (m > 0)):
@@ -135,4 +136,4 @@ def density_scaled_masses(radius, density, young, dt_target: float, safety: floa
     rho = np.broadcast_to(np.asarray(density, float), r.shape)
     e = np.broadcast_to(np.asarray(young, float), r.shape)
     rho_needed = e * (dt_target / (safety * r)) ** 2
-    return 4.0 / 3.0 * math.pi * r ** 3 * np.maximum(rho, rho_needed)
+    return 4.0 / 3.0 * math.pi * cube(r) * np.maximum(rho, rho_needed)

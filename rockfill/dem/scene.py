@@ -22,7 +22,8 @@ from rockfill.errors import InputError, SimulationError
 from rockfill.dem.detection.grid import GridDetector, carry_history, remap_contacts
 from rockfill.dem.kernels import detect as KD
 from rockfill.dem.kernels import forces as KF
-from rockfill.dem.kernels.integrate import leapfrog, leapfrog_serial, move_walls, p_wave_step
+from rockfill.dem.kernels.integrate import leap_stage, leapfrog, leapfrog_serial, move_walls, p_wave_step
+from rockfill.dem.portable import cube, dot3
 from rockfill.dem.laws.linear import LinearLaw
 from rockfill.dem.materials import Material, pack_materials
 from rockfill.dem.recorders import Recorder
@@ -94,7 +95,9 @@ class Scene:
         per slab; the contacts joining two slabs are summed first, on one thread). It sets
         the order in which contact forces are added, hence the round-off: runs with the
         same ``slabs`` are bit-identical on any thread count. Default
-        ``numba.config.NUMBA_NUM_THREADS`` (the machine's cores unless that variable is set).
+        ``numba.config.NUMBA_NUM_THREADS`` (the machine's cores unless that variable is set),
+        so a run is only repeatable on another machine with ``slabs`` given
+        (:attr:`PORTABLE_SLABS`, as the virtual tests do).
     runaway_factor : float
         Stop (``SimulationError``) when the kinetic energy exceeds this factor times the
         energy scale of the previous check (every ``check_every`` steps).
@@ -102,6 +105,9 @@ class Scene:
 
     #: below this many spheres one thread is faster than several (thread start-up per kernel call)
     SERIAL_BELOW = 4000
+    #: ``slabs`` for runs whose results must not depend on the machine: the default follows
+    #: its core count, and the slab count sets the order of the force sums (round-off)
+    PORTABLE_SLABS = 2
 
     def __init__(self, materials, law=None, *, gravity=(0.0, 0.0, 0.0), damping=0.0, dt=None, dt_safety=0.3,
                  skin=None, skin_factor=0.3, check_timestep=True, runaway_factor=1e4, check_every=100,
@@ -155,6 +161,7 @@ class Scene:
         self._sum_order = None
         self._slab_label = None
         self._integ = np.zeros(3)
+        self._stage = leap_stage(1)  # leapfrog's staging rows, one per thread (set by run)
         self._energy_scale = -1.0
         self._wall_k = np.zeros(0)
         self._serial = None  # one numba thread: fused scatter path (set per run)
@@ -190,7 +197,7 @@ class Scene:
                              allowed=f"0..{len(self.materials) - 1}")
         rho = self._mats[mat, 2]
         if mass is None:
-            m = rho * 4.0 / 3.0 * math.pi * radius ** 3
+            m = rho * 4.0 / 3.0 * math.pi * cube(radius)
         else:
             m = np.broadcast_to(np.asarray(mass, float), (n,)).copy()
             bad = ~(np.isfinite(m) & (m > 0))
@@ -436,7 +443,7 @@ class Scene:
             if s is None:
                 continue
             a = w.axis[k]
-            fn = -float(w.force[k] @ a)  # push of the spheres on the wall, along -a
+            fn = -dot3(w.force[k], a)  # push of the spheres on the wall, along -a
             err = s.target_stress * wall.area() - fn
             kw = float(self._wall_k[k])
             v = s.max_speed * math.copysign(1.0, err) if kw <= 0.0 else s.gain * err / (kw * dt)
@@ -454,7 +461,7 @@ class Scene:
         # one thread: a serial kernel (a parallel launch costs ~20 µs even on one thread)
         step = leapfrog_serial if self._serial else leapfrog
         step(p.pos, p.vel, p.angvel, p.orient, p.force, p.torque, p.ext_force, p.mass, p.inertia, p.fixed,
-             self.gravity, self.damping, dt, self._ref_pos, self.track_orientation, integ)
+             self.gravity, self.damping, dt, self._ref_pos, self.track_orientation, integ, self._stage)
         # one kernel instead of five small NumPy temporaries (a few µs a step on small scenes)
         dw = move_walls(w.point, w.velocity, w.ref_point, dt) if w.kind.shape[0] else 0.0
         self.step_count += 1
@@ -515,6 +522,8 @@ class Scene:
         nthr = self.threads or (1 if self.particles.n < self.SERIAL_BELOW else old_threads)
         numba.set_num_threads(min(int(nthr), numba.config.NUMBA_NUM_THREADS))
         self._serial = numba.get_num_threads() == 1
+        if self._stage.shape[0] != min(numba.get_num_threads(), 64):
+            self._stage = leap_stage(numba.get_num_threads())
         if self._energy_scale < 0:
             self._need_rebuild = self._need_rebuild or self._sum_order is None
         try:

@@ -6,6 +6,8 @@ import math
 
 import numpy as np
 
+from rockfill.dem.portable import cube
+
 
 def p_wave_timestep(radius: np.ndarray, mass: np.ndarray, young: np.ndarray) -> float:
     """YADE's ``PWaveTimeStep``: ``min_i R_i / sqrt(E_i/ρ_i)`` [s].
@@ -15,5 +17,5 @@ def p_wave_timestep(radius: np.ndarray, mass: np.ndarray, young: np.ndarray) -> 
     """
     if radius.shape[0] == 0:
         return math.inf
-    rho = mass / (4.0 / 3.0 * math.pi * radius ** 3)
+    rho = mass / (4.0 / 3.0 * math.pi * cube(radius))
     return float(np.min(radius / np.sqrt(young / rho)))

@@ -13,13 +13,14 @@ import numpy as np
 
 from rockfill.errors import InputError
 from rockfill.dem.kernels.geometry import CYLINDER, DISC, PLANE
+from rockfill.dem.portable import norm3
 
 
 def _unit(v, src, name):
     a = np.asarray(v, float).reshape(-1)
     if a.shape != (3,) or not np.all(np.isfinite(a)):
         raise InputError("must be 3 finite numbers", source=src, field=name, value=list(a))
-    n = float(np.linalg.norm(a))
+    n = norm3(a)
     if n == 0.0:
         raise InputError("zero vector", source=src, field=name, value=list(a), allowed="non-zero direction")
     return a / n

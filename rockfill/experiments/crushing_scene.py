@@ -57,8 +57,9 @@ def build_crushing_scene(config, agg):
     # interactions created after the bonding step get residualFrictionAngle)
     ball = Material(m.young, m.poisson, m.density, phi_c, name="ball")
     platen = Material(pl.young, pl.poisson, m.density, pl.friction_angle, name="platen")
+    # slabs from the config, not from the machine's cores: the same run on any machine
     scene = Scene([ball, platen], LinearLaw(yade_wall=True), damping=r.damping, dt_safety=r.dt_safety,
-                  threads=r.threads)
+                  threads=r.threads, slabs=max(Scene.PORTABLE_SLABS, r.threads or 1))
     pos = np.array(agg.positions)
     rad = np.array(agg.radii)
     scene.add_spheres(pos, rad, 0)

@@ -38,6 +38,7 @@ from rockfill.breakage.replacement import comminution_limit
 from rockfill.config import config_changes
 from rockfill.dem import HertzMindlinLaw, Material, Scene, Servo, cylinder, disc, load_checkpoint, save_checkpoint
 from rockfill.dem.measure import void_ratio_cylinder
+from rockfill.dem.portable import cube, dot3
 from rockfill.dem.resize import set_material
 from rockfill.errors import InputError
 # re-exported: the config, the result and its row builders were defined here before the split
@@ -90,7 +91,7 @@ class OedometerTest:
         rc = 0.5 * sc.diameter()
         d = rng.uniform(lo, hi, sc.n_balls)
         r = np.sort(0.5 * d)[::-1]
-        vol = 4.0 / 3.0 * math.pi * (r ** 3).sum()
+        vol = 4.0 / 3.0 * math.pi * cube(r).sum()
         h = vol / (self.config.loading.deposit_packing * math.pi * rc * rc) + 2 * hi
         pos = np.zeros((r.size, 3))
         placed = 0
@@ -151,7 +152,7 @@ class OedometerTest:
         ball0 = Material(m.young, m.poisson, m.density, 0.0, name="ball (deposition)")
         wall = Material(m.wall_young, m.wall_poisson, m.density, m.wall_friction_angle, name="wall")
         s = Scene([ball0, wall], HertzMindlinLaw(), gravity=(0, 0, -c.loading.deposit_gravity), damping=m.damping,
-                  dt_safety=m.dt_safety)
+                  dt_safety=m.dt_safety, slabs=Scene.PORTABLE_SLABS)  # not the machine's core count
         s.add_spheres(pos, r, 0)
         s.add_wall(disc((0, 0, 0), (0, 0, 1), rc, material=1, name="bottom"))
         s.add_wall(cylinder((0, 0, 0), (0, 0, 1), rc, material=1, name="cylinder"))
@@ -188,7 +189,7 @@ class OedometerTest:
     def sigma_top(self) -> float:
         s = self.scene
         w = s.wall_arrays
-        return float(-(w.force[self._top] @ w.axis[self._top])) / self._area
+        return -dot3(w.force[self._top], w.axis[self._top]) / self._area
 
     def height(self) -> float:
         return float(self.scene.wall_arrays.point[self._top, 2])
@@ -231,14 +232,14 @@ class OedometerTest:
         p = s.particles
         c = self.config
         d = 2.0 * p.radius
-        true_mass = c.material.density * 4.0 / 3.0 * math.pi * p.radius ** 3
+        true_mass = c.material.density * 4.0 / 3.0 * math.pi * cube(p.radius)
         sigma = self.sigma_top()
         h = self.height()
         e = self.void_ratio()
         ss = compute_sphere_stresses(s)
         rows["curve"].append(dict(level=k, target=target, sigma_v=sigma, eps_v=(self._h0 - h) / self._h0, e=e,
                                   height=h, n_particles=p.n, mass=float(true_mass.sum()),
-                                  solid_volume=float(4.0 / 3.0 * math.pi * (p.radius ** 3).sum()),
+                                  solid_volume=float(4.0 / 3.0 * math.pi * cube(p.radius).sum()),
                                   d_min=float(d.min()), dt=float(s.dt), unbalanced=unbalanced_force_ratio(s),
                                   sim_time=s.time, **extra))
         rows["gradation"] += gradation_rows(k, sigma, d, true_mass, self._sieves)

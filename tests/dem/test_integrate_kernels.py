@@ -9,7 +9,7 @@ import math
 import numpy as np
 import pytest
 
-from rockfill.dem.kernels.integrate import leapfrog, move_walls
+from rockfill.dem.kernels.integrate import leap_stage, leapfrog, leapfrog_serial, move_walls
 
 
 def _reference(pos, vel, angvel, force, torque, ext, mass, inertia, fixed, g, lam, dt, ref):
@@ -55,8 +55,9 @@ def _state(n, seed):
     return pos, vel, angvel, force, torque, ext, mass, inertia, fixed.astype(np.int64)
 
 
-@pytest.mark.parametrize("lam", [0.0, 0.3])
-def test_leapfrog_matches_newton_integrator_bitwise(lam):
+@pytest.mark.parametrize("lam, groups", [(0.0, 1), (0.3, 1), (0.3, 3), (0.3, 64)])
+def test_leapfrog_matches_newton_integrator_bitwise(lam, groups):
+    # ``groups`` staging rows (the thread count): the chunks, and so the results, are the same
     n = 1001  # not a multiple of the chunk count
     pos, vel, angvel, force, torque, ext, mass, inertia, fixed = _state(n, seed=3)
     g = np.array([0.0, 0.0, -9.81])
@@ -66,7 +67,8 @@ def test_leapfrog_matches_newton_integrator_bitwise(lam):
     orient = np.tile([1.0, 0.0, 0.0, 0.0], (n, 1))
     out = np.zeros(3)
     p, v, w = pos.copy(), vel.copy(), angvel.copy()
-    leapfrog(p, v, w, orient, force, torque, ext, mass, inertia, fixed, g, lam, dt, ref, False, out)
+    step = leapfrog_serial if groups == 1 else leapfrog
+    step(p, v, w, orient, force, torque, ext, mass, inertia, fixed, g, lam, dt, ref, False, out, leap_stage(groups))
     for got, exp in zip((p, v, w), want[:3]):
         assert got.tobytes() == exp.tobytes()
     # blocked DOFs really kept their velocity, free ones moved
@@ -88,7 +90,7 @@ def test_leapfrog_counts_non_finite_positions():
     force[150, 0] = np.inf
     out = np.zeros(3)
     leapfrog(pos, vel, angvel, np.zeros((n, 4)), force, torque, ext, mass, inertia, fixed, np.zeros(3), 0.2,
-             1e-4, pos.copy(), False, out)
+             1e-4, pos.copy(), False, out, leap_stage(2))
     assert out[2] == 2.0
     assert math.isfinite(out[1])
 
@@ -105,7 +107,7 @@ def test_orientation_follows_constant_spin():
     ones = np.ones(n)
     for _ in range(steps):
         leapfrog(pos, vel, angvel, orient, force, torque, ext, ones, ones, np.zeros(n, np.int64), np.zeros(3),
-                 0.0, dt, pos, True, out)
+                 0.0, dt, pos, True, out, leap_stage(1))
     t = dt * steps
     for k in range(n):
         wn = np.linalg.norm(w0[k])

@@ -21,7 +21,7 @@ def test_no_hard_coded_jit_flags():
         if p.name in OTHERS or p.name == "_jit.py":
             continue
         text = p.read_text()
-        assert not re.search(r"@(numba\.)?(njit|jit)\b", text), f"{p} decorates with numba directly"
+        assert not re.search(r"@(numba\.)?(njit|jit|vectorize)\b", text), f"{p} decorates with numba directly"
         assert "cache=True" not in text, p
 
 

@@ -1,7 +1,7 @@
 """All numba jit options of the engine, in one place.
 
 Every ``@njit`` in :mod:`rockfill.dem` goes through :func:`kernel`, :func:`pkernel` or
-:func:`inline`, so a test can check that no kernel hard-codes its own flags.
+:func:`inline` (and every ``vectorize`` through :func:`ufunc`), so a test can check that no kernel hard-codes its own flags.
 
 Numba keys its disk cache on the file of the decorated function only; a cached force loop
 would keep stale physics after an edit of a law file it inlines. The cache therefore lives
@@ -108,6 +108,11 @@ def serial_twin(parallel_kernel, name: str):
     twin.__module__ = fn.__module__
     twin.__doc__ = f"One-thread twin of :func:`{fn.__name__}` (same source, no parallel launch)."
     return kernel(twin)
+
+
+def ufunc(signatures):
+    """Decorator: a NumPy ufunc compiled for ``signatures`` (``numba.vectorize``, cached)."""
+    return numba.vectorize(signatures, cache=CACHE, nopython=True)
 
 
 def inline(fn):

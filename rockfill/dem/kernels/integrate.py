@@ -53,6 +53,8 @@ def _rot(w0, t, inr, lam, dt, free):
 #: spheres per staged block of :func:`_leap_range_staged`, and its scratch rows
 LEAP_BLOCK = 32
 _LR = 37
+#: scratch doubles of one :func:`_leap_range_staged` call
+LEAP_SCRATCH = _LR * LEAP_BLOCK
 
 
 @inline
@@ -69,17 +71,17 @@ def _kinetic(m, inr, v0x, v0y, v0z, v1x, v1y, v1z, w0x, w0y, w0z, w1x, w1y, w1z)
 
 @inline
 def _leap_range_staged(pos_, vel_, ang_, frc_, trq_, ext_, ref_, mass, inertia, fixed, g0, g1, g2, damping, dt,
-                       lo, hi):
+                       lo, hi, s):
     """:func:`_leap_range` without orientation, in staged blocks of :data:`LEAP_BLOCK` spheres.
 
     Each block is copied into contiguous rows of a scratch array, updated there by an
     elementwise loop that LLVM turns into SIMD (on the sphere arrays themselves it does
     not: it cannot rule out that they overlap), and copied back; the reductions run last.
     The same operations per degree of freedom as :func:`_leap_range`, so positions and
-    velocities are bit-identical to it.
+    velocities are bit-identical to it. ``s``: the calling thread's scratch row,
+    :data:`LEAP_SCRATCH` doubles.
     """
     W = _U(LEAP_BLOCK)
-    s = np.empty(_LR * LEAP_BLOCK)
     e = 0.0
     dm = 0.0
     nb = 0.0
@@ -220,7 +222,7 @@ def _leap_range(pos_, vel_, ang_, ori_, frc_, trq_, ext_, ref_, mass, inertia, f
 
 @pkernel
 def leapfrog(pos, vel, angvel, orient, force, torque, ext_force, mass, inertia, fixed, gravity,
-             damping, dt, ref_pos, track_orientation, out):
+             damping, dt, ref_pos, track_orientation, out, stage):
     """Advance all spheres by one step.
 
     ``a = F/m + g`` (gravity damped too, YADE ``dampGravity=True``), per component
@@ -230,6 +232,8 @@ def leapfrog(pos, vel, angvel, orient, force, torque, ext_force, mass, inertia, 
     and it costs half of the kernel). Blocked DOFs keep their velocity.
 
     ``out`` receives ``[kinetic energy at t (mid-step velocities), max |x - ref|², n_bad]``.
+    ``stage``: staging rows, ``(k, LEAP_SCRATCH)`` for ``k`` parallel groups of chunks (the
+    thread count; any ``k`` in 1..64 gives the same results, see :func:`leap_stage`).
 
     Notes
     -----
@@ -260,18 +264,23 @@ def leapfrog(pos, vel, angvel, orient, force, torque, ext_force, mass, inertia, 
     g0 = gravity[0]
     g1 = gravity[1]
     g2 = gravity[2]
-    for t in prange(_NCHUNK):
-        lo = t * chunk
-        hi = min(n, lo + chunk)
-        if track_orientation:
-            e, dm, nb = _leap_range(pos_, vel_, ang_, ori_, frc_, trq_, ext_, ref_, mass, inertia, fixed, g0, g1,
-                                    g2, damping, dt, True, lo, hi)
-        else:
-            e, dm, nb = _leap_range_staged(pos_, vel_, ang_, frc_, trq_, ext_, ref_, mass, inertia, fixed, g0, g1,
-                                           g2, damping, dt, lo, hi)
-        acc[t, 0] = e
-        acc[t, 1] = dm
-        acc[t, 2] = nb
+    # the 64 chunks in one group per staging row of ``stage``, run one after the other: one
+    # row per thread instead of one allocation per chunk (64 a step were ~10 µs, most of a
+    # small scene's integration); the chunks, hence the results, do not depend on the groups
+    ng = stage.shape[0]
+    for t in prange(ng):
+        for k in range(t * _NCHUNK // ng, (t + 1) * _NCHUNK // ng):
+            lo = k * chunk
+            hi = min(n, lo + chunk)
+            if track_orientation:
+                e, dm, nb = _leap_range(pos_, vel_, ang_, ori_, frc_, trq_, ext_, ref_, mass, inertia, fixed, g0,
+                                        g1, g2, damping, dt, True, lo, hi)
+            else:
+                e, dm, nb = _leap_range_staged(pos_, vel_, ang_, frc_, trq_, ext_, ref_, mass, inertia, fixed, g0,
+                                               g1, g2, damping, dt, lo, hi, stage[t])
+            acc[k, 0] = e
+            acc[k, 1] = dm
+            acc[k, 2] = nb
     # the same left-to-right order as ndarray.sum / max over the chunks
     e = 0.0
     dm = 0.0
@@ -283,6 +292,11 @@ def leapfrog(pos, vel, angvel, orient, force, torque, ext_force, mass, inertia, 
     out[0] = e
     out[1] = dm
     out[2] = nb
+
+
+def leap_stage(threads: int = 1) -> np.ndarray:
+    """Staging rows for :func:`leapfrog`: one per thread (at most one per chunk)."""
+    return np.empty((max(1, min(int(threads), _NCHUNK)), LEAP_SCRATCH))
 
 
 #: One-thread :func:`leapfrog`: the same source compiled without ``parallel`` (``prange``

@@ -15,6 +15,7 @@ import numpy as np
 
 from rockfill.dem.kernels import measure as _k
 from rockfill.dem.measure._validate import _bodies_iv, _contacts_iv, _float_array
+from rockfill.dem.portable import cube, eigh_sym3
 from rockfill.errors import InputError
 
 __all__ = ["StressInvariants", "ParticleStress", "compute_stress_invariants", "compute_particle_stress"]
@@ -160,7 +161,7 @@ def compute_stress_invariants(tensor) -> StressInvariants:
         raise InputError("stress tensor must be finite", field="tensor")
     sym = 0.5 * (t + np.swapaxes(t, 1, 2))
     # eigenvalues of −σ in ascending order; reversed → σ_1 ≥ σ_2 ≥ σ_3 compression positive
-    values, vectors = np.linalg.eigh(-sym)
+    values, vectors = eigh_sym3(-sym)  # not LAPACK: its rounding depends on the CPU
     principal = values[:, ::-1].copy()
     directions = vectors[:, :, ::-1].copy()
     s1, s2, s3 = principal[:, 0], principal[:, 1], principal[:, 2]
@@ -213,7 +214,7 @@ def compute_particle_stress(positions, radii, i, j, contact_points, forces, *,
     n = positions.shape[0]
     i, j, cp, f = _contacts_iv(n, i, j, contact_points, forces, "compute_particle_stress")
     if volumes is None:
-        vol = 4.0 / 3.0 * np.pi * radii ** 3
+        vol = 4.0 / 3.0 * np.pi * cube(radii)
     else:
         vol = _float_array(volumes, "volumes", (), "compute_particle_stress")
         if vol.shape[0] != n or (vol <= 0).any():
