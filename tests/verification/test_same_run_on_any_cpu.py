@@ -46,19 +46,24 @@ print(json.dumps(dict(n=int(p.n), broken=int(res.curve["broken_total"].iloc[-1])
 AVX512 = "AVX512F AVX512CD AVX512VL AVX512BW AVX512DQ AVX512_SKX AVX512_ICL AVX512_SPR X86_V4"
 
 
-def _run(tmp_path, name, **env):
-    e = dict(os.environ, **env)
-    out = subprocess.run([sys.executable, "-c", SCRIPT, str(tmp_path / name)], env=e, capture_output=True,
-                         text=True, timeout=600)
-    assert out.returncode == 0, out.stderr[-2000:]
-    return json.loads(out.stdout.strip().splitlines()[-1])
+def _start(tmp_path, name, **env):
+    return subprocess.Popen([sys.executable, "-c", SCRIPT, str(tmp_path / name)], env=dict(os.environ, **env),
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+
+
+def _result(proc):
+    out, err = proc.communicate(timeout=600)
+    assert proc.returncode == 0, err[-2000:]
+    return json.loads(out.strip().splitlines()[-1])
 
 
 @pytest.mark.skipif(platform.machine() not in ("x86_64", "AMD64"), reason="x86-64 CPU features")
 def test_oedometer_run_does_not_depend_on_cpu_specific_math(tmp_path):
-    ref = _run(tmp_path, "default")
-    # and on a machine with one core: the slab count (the order of the force sums) is the config's
-    other = _run(tmp_path, "portable", NPY_DISABLE_CPU_FEATURES=AVX512, OPENBLAS_CORETYPE="Prescott",
-                 NUMBA_NUM_THREADS="1")
+    # the two runs side by side (one core each); the second as on a machine with one core
+    # too: the slab count (the order of the force sums) is the config's, not the machine's
+    ref = _start(tmp_path, "default")
+    other = _start(tmp_path, "portable", NPY_DISABLE_CPU_FEATURES=AVX512, OPENBLAS_CORETYPE="Prescott",
+                   NUMBA_NUM_THREADS="1")
+    ref, other = _result(ref), _result(other)
     assert ref["broken"] > 0  # the breakage path ran
     assert other == ref
