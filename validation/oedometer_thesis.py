@@ -74,13 +74,11 @@ def ncl_checks(res, dn, sizes_initial_min=None, info=False):
     try:
         y = find_yield_point(rec, axes="semilog")
         ratio = y.stress / sigma0
-        out["yield_ratio"] = ratio
         out["yield"] = say(f"yield σ_y/σ_0 (d_n={dn} mm) in 0.1–0.3", 0.1 <= ratio <= 0.3,
                            f"σ_y = {y.stress / 1e6:.3f} MPa (e–log σ_v), ratio {ratio:.3f}; σ_0 = {sigma0 / 1e6:.2f} MPa")
         yl = find_yield_point(rec)
         print(f"         log e–log σ_v knee: {yl.stress / 1e6:.3f} MPa, ratio {yl.stress / sigma0:.3f}")
         fit = fit_post_yield_slope(rec, yield_point=y)
-        out["slope_value"] = fit.slope
         out["slope"] = say("post-yield slope 0.54 ± 0.15", abs(fit.slope - 0.54) <= 0.15,
                            f"{fit.slope:.3f} over {fit.stress_range[0] / 1e6:.2f}–{fit.stress_range[1] / 1e6:.2f} MPa")
         top = float(rec.vertical_stress[-1])
@@ -94,7 +92,6 @@ def ncl_checks(res, dn, sizes_initial_min=None, info=False):
     try:
         rng = developed_size_range(d, top=top)
         f = fractal_dimension_count(d, d_range=rng)
-        out["D_value"] = f.D
         out["D"] = say("fractal D in 2.3–3.0 (N_cum, right-hand part)", 2.3 <= f.D <= 3.0,
                        f"D = {f.D:.2f}, r² = {f.r2:.3f} over {rng[0] * 1e3:.2f}–{rng[1] * 1e3:.2f} mm")
         f2 = fractal_dimension_count(d, d_range=(0.1 * dn_m, 0.8 * dn_m))
