@@ -522,8 +522,7 @@ class Scene:
         nthr = self.threads or (1 if self.particles.n < self.SERIAL_BELOW else old_threads)
         numba.set_num_threads(min(int(nthr), numba.config.NUMBA_NUM_THREADS))
         self._serial = numba.get_num_threads() == 1
-        if self._stage.shape[0] != min(numba.get_num_threads(), 64):
-            self._stage = leap_stage(numba.get_num_threads())
+        self._stage = leap_stage(numba.get_num_threads(), reuse=self._stage)
         if self._energy_scale < 0:
             self._need_rebuild = self._need_rebuild or self._sum_order is None
         try:

@@ -294,9 +294,12 @@ def leapfrog(pos, vel, angvel, orient, force, torque, ext_force, mass, inertia, 
     out[2] = nb
 
 
-def leap_stage(threads: int = 1) -> np.ndarray:
-    """Staging rows for :func:`leapfrog`: one per thread (at most one per chunk)."""
-    return np.empty((max(1, min(int(threads), _NCHUNK)), LEAP_SCRATCH))
+def leap_stage(threads: int = 1, reuse: np.ndarray | None = None) -> np.ndarray:
+    """Staging rows for :func:`leapfrog`: one per thread (at most one per chunk); ``reuse`` if it has that many."""
+    rows = max(1, min(int(threads), _NCHUNK))
+    if reuse is not None and reuse.shape == (rows, LEAP_SCRATCH):
+        return reuse
+    return np.empty((rows, LEAP_SCRATCH))
 
 
 #: One-thread :func:`leapfrog`: the same source compiled without ``parallel`` (``prange``
