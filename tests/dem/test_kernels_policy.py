@@ -72,3 +72,30 @@ def test_bonded_pack_one_and_two_threads_bit_identical():
     assert 0 < (ba.list.break_mode > 0).sum() < ba.list.k, "some bonds break, not all"
     assert a.pairs.real.sum() > 0  # broken bonds became contacts, on the slabs too
     assert np.array_equal(ba.list.break_step, bc.list.break_step)
+
+
+@pytest.mark.skipif(numba.config.NUMBA_NUM_THREADS < 2, reason="needs 2 threads")
+def test_serial_and_parallel_kernels_share_one_compiled_body():
+    # the prange bodies are compiled functions called by both entries (_jit.shared); an
+    # argument typed differently by one entry (a literal 0, prange's unsigned index)
+    # compiles the body twice and brings back the cold-start cost this removed
+    from rockfill.dem.bonds import attach_bonds
+    from rockfill.dem.kernels.bonds import _bond_range
+    from rockfill.dem.kernels.forces import _pairs_in_order
+    from rockfill.dem.kernels.integrate import _leap_group
+    from rockfill.dem.laws.jcfpm import JCFPMLaw
+
+    for thr in (1, 2):
+        pos, rad = lattice_spheres(4, 0.002, 0.00101, 0.005, seed=3)
+        s = Scene([Material(1e8, 0.3, 2600.0, friction_angle=0.5)], LinearLaw(), damping=0.2, threads=thr, slabs=2)
+        s.add_spheres(pos, rad)
+        attach_bonds(s, JCFPMLaw(2e4, 2e5, 0.5, 0.3), gamma_int=1.01)
+        box_walls(s, 0.01)
+        s.run(3)
+    bodies = (_pairs_in_order, _bond_range, _leap_group)
+    if not any(b.signatures for b in bodies):
+        pytest.skip("the kernels came from the disk cache: nothing was compiled in this process")
+    for b in bodies:
+        # one compilation per law type (the first argument of the force bodies)
+        keys = [sig[0] if b is not _leap_group else None for sig in b.signatures]
+        assert len(keys) == len(set(keys)), (b.py_func.__name__, b.signatures)

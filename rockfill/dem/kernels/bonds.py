@@ -16,7 +16,7 @@ from __future__ import annotations
 import numpy as np
 from numba import prange
 
-from rockfill.dem.kernels._jit import inline, kernel, pkernel
+from rockfill.dem.kernels._jit import kernel, pkernel, shared
 from rockfill.dem.kernels.forces import _add_flat, _flat
 from rockfill.dem.kernels.geometry import PAIR_ROWS, gather_pair, pair_kinematics
 from rockfill.dem.laws.jcfpm import GONE, NO_BREAK, bond_force
@@ -35,7 +35,7 @@ _NG = PAIR_ROWS + 2  # + the shear stiffness and the fresh flag
 _NK = 10
 
 
-@inline
+@shared
 def _bond_range(law, lo, hi, pos, vel, angvel, radius, ends, state, fresh, stiff, tanphi, init_delta, normal, fs,
                 fn_a, force, cpoint, delta_a, bstep, bmode, bpos, btime, clock, scatter, out_f, out_t, gone, scr):
     """Bonds ``order[lo:hi]`` for one step (flat arrays); counts the bonds erased in ``gone[slot]``.
@@ -51,10 +51,13 @@ def _bond_range(law, lo, hi, pos, vel, angvel, radius, ends, state, fresh, stiff
 
     The loops are inside the helper, so the arrays are handed over once per range: a
     per-bond call of an inlined helper with ~25 array arguments pays reference counting
-    at every bond in a serial kernel (5x slower, measured on the pair loop).
-    ``ends = (bi, bj, order)``, ``stiff = (kn, ks, fn_max, fs_max)``, ``clock = (step, time, dt, slot)``: read-only tuples,
-    because a call with more than 30 arguments compiles to ``f(*args)``, which numba cannot
-    inline (and an array written through a tuple lost its writes inside ``prange``). With
+    at every bond in a serial kernel (5x slower, measured on the pair loop). It is a
+    compiled body (:func:`~rockfill.dem.kernels._jit.shared`), called once by the serial
+    kernel and once per slab by the parallel one: one compilation for both, and a
+    ``prange`` body that the parfor pass reads in no time.
+    ``ends = (bi, bj, order)``, ``stiff = (kn, ks, fn_max, fs_max)``, ``clock = (step, time, dt, slot)``: read-only tuples
+    (grouped when the helper was inlined: a call with more than 30 arguments compiles to
+    ``f(*args)``, which numba cannot inline; arrays written stay plain arguments). With
     ``scatter`` the force and its torques are added to ``out_f``, ``out_t`` (flat) at once,
     from registers (:func:`~rockfill.dem.kernels.forces._add_flat`).
     """
@@ -170,9 +173,10 @@ def bond_forces_scatter(law, pos, vel, angvel, radius, bi, bj, state, fresh, kn,
     """
     cnt = np.zeros(1, np.int64)
     scr = np.empty((_NG + _NK) * BOND_CHUNK)
-    _bond_range(law, 0, order.shape[0], _flat(pos), _flat(vel), _flat(angvel), radius, (bi, bj, order), state,
+    # int64 bounds and slot, as the slab kernel passes: one compilation of the body for both
+    _bond_range(law, np.int64(0), order.shape[0], _flat(pos), _flat(vel), _flat(angvel), radius, (bi, bj, order), state,
                 fresh, (kn, ks, fn_max, fs_max), tanphi, init_delta, _flat(normal), _flat(fs), fn_a, _flat(force),
-                _flat(cpoint), delta_a, bstep, bmode, _flat(bpos), btime, (step, time, dt, 0), True,
+                _flat(cpoint), delta_a, bstep, bmode, _flat(bpos), btime, (step, time, dt, np.int64(0)), True,
                 _flat(out_f), _flat(out_t), cnt, scr)
     return cnt[0]
 
@@ -204,5 +208,5 @@ def bond_forces_slabs(law, pos, vel, angvel, radius, bi, bj, state, fresh, kn, k
     for s in prange(ns):
         _bond_range(law, starts[s + 1], starts[s + 2], pos_, vel_, ang_, radius, (bi, bj, order), state, fresh,
                     (kn, ks, fn_max, fs_max), tanphi, init_delta, nor_, fs_, fn_a, frc_, cpt_, delta_a, bstep,
-                    bmode, bps_, btime, (step, time, dt, s), True, of_, ot_, cnt, scr[s])
+                    bmode, bps_, btime, (step, time, dt, np.int64(s)), True, of_, ot_, cnt, scr[s])
     return cnt.sum()

@@ -34,7 +34,7 @@ import math
 import numpy as np
 from numba import prange
 
-from rockfill.dem.kernels._jit import inline, kernel, pkernel
+from rockfill.dem.kernels._jit import inline, kernel, pkernel, shared
 from rockfill.dem.kernels.geometry import PAIR_ROWS, gather_pair, pair_kinematics, rotate_shear, sphere_wall
 from rockfill.dem.laws.base import law_energy, law_force, law_mix
 
@@ -243,22 +243,25 @@ def pair_forces_scatter(law, pos, vel, angvel, radius, mass, material, mats, ci,
     :func:`_pair_range`, so it pays no reference counting.
     """
     _zero(out_f, out_t)
-    m = order.shape[0]
-    pos_ = _flat(pos)
-    vel_ = _flat(vel)
-    ang_ = _flat(angvel)
-    par_ = _flat(params)
-    nor_ = _flat(normal)
-    cpt_ = _flat(cpoint)
-    fs_ = _flat(fs_el)
-    frc_ = _flat(force)
-    of_ = _flat(out_f)
-    ot_ = _flat(out_t)
+    # int64 bounds, as the slab kernel passes: one compilation of the body for both
+    _pairs_in_order(law, order, np.int64(0), order.shape[0], _flat(pos), _flat(vel), _flat(angvel), radius, mass, material,
+                    mats, ci, cj, real, _flat(params), deltas, _flat(normal), _flat(cpoint), fn_a, _flat(fs_el),
+                    _flat(force), dt, _flat(out_f), _flat(out_t))
+
+
+@shared
+def _pairs_in_order(law, order, lo, hi, pos_, vel_, ang_, radius, mass, material, mats, ci, cj, real, par_, deltas,
+                    nor_, cpt_, fn_a, fs_, frc_, dt, of_, ot_):
+    """Candidates ``order[lo:hi]`` (flat arrays), their forces summed onto ``of_``, ``ot_`` in that order.
+
+    The body of both :func:`pair_forces_scatter` and :func:`pair_forces_slabs` (one call per
+    slab), compiled once for both (:func:`~rockfill.dem.kernels._jit.shared`).
+    """
     # one block at a time, in order: the sums must run in the order of ``order``
     idx = np.empty(PAIR_BLOCK, np.int64)
     scr = np.empty(PAIR_SCRATCH)
-    for lo in range(0, m, PAIR_BLOCK):
-        _pair_range(law, order, lo, min(m, lo + PAIR_BLOCK), idx, pos_, vel_, ang_, radius, mass, material, mats,
+    for b in range(lo, hi, PAIR_BLOCK):
+        _pair_range(law, order, b, min(hi, b + PAIR_BLOCK), idx, pos_, vel_, ang_, radius, mass, material, mats,
                     ci, cj, real, par_, deltas, nor_, cpt_, fn_a, fs_, frc_, dt, True, of_, ot_, scr)
 
 
@@ -286,6 +289,7 @@ def pair_forces_slabs(law, pos, vel, angvel, radius, mass, material, mats, ci, c
     parallel launch a step (the per-contact stores plus a per-sphere gather it replaces
     cost 1.5x the CPU of the scatter). The serial part is a separate call: serial loops
     before a ``prange`` in one kernel made numba's parfor pass warn about variable scopes.
+    Each slab is one call of :func:`_pairs_in_order`, the serial kernel's body.
     """
     pos_ = _flat(pos)
     vel_ = _flat(vel)
@@ -298,13 +302,8 @@ def pair_forces_slabs(law, pos, vel, angvel, radius, mass, material, mats, ci, c
     of_ = _flat(out_f)
     ot_ = _flat(out_t)
     for s in prange(starts.shape[0] - 2):
-        idx = np.empty(PAIR_BLOCK, np.int64)
-        scr = np.empty(PAIR_SCRATCH)
-        end = starts[s + 2]
-        for lo in range(starts[s + 1], end, PAIR_BLOCK):
-            _pair_range(law, order, lo, min(end, lo + PAIR_BLOCK), idx, pos_, vel_, ang_, radius, mass,
-                        material, mats, ci, cj, real, par_, deltas, nor_, cpt_, fn_a, fs_, frc_, dt, True, of_,
-                        ot_, scr)
+        _pairs_in_order(law, order, starts[s + 1], starts[s + 2], pos_, vel_, ang_, radius, mass, material, mats,
+                        ci, cj, real, par_, deltas, nor_, cpt_, fn_a, fs_, frc_, dt, of_, ot_)
 
 
 def slab_labels(pos, nslab):

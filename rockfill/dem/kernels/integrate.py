@@ -7,7 +7,7 @@ import math
 import numpy as np
 from numba import prange
 
-from rockfill.dem.kernels._jit import serial_twin, inline, kernel, pkernel
+from rockfill.dem.kernels._jit import inline, kernel, pkernel, serial_twin, shared
 
 _NCHUNK = 64  # fixed chunking: reductions do not depend on the thread count
 
@@ -220,6 +220,28 @@ def _leap_range(pos_, vel_, ang_, ori_, frc_, trq_, ext_, ref_, mass, inertia, f
     return e, dm, nb
 
 
+@shared
+def _leap_group(t, ng, n, chunk, pos_, vel_, ang_, ori_, frc_, trq_, ext_, ref_, mass, inertia, fixed, g0, g1, g2,
+                damping, dt, track_orientation, acc, row):
+    """Group ``t`` of ``ng`` of the fixed chunks of :func:`leapfrog`, one after the other; sums into ``acc[k]``.
+
+    The body of the ``prange`` of :func:`leapfrog` and of its serial twin, compiled once for
+    both (:func:`~rockfill.dem.kernels._jit.shared`). ``row``: the group's staging row.
+    """
+    for k in range(t * _NCHUNK // ng, (t + 1) * _NCHUNK // ng):
+        lo = k * chunk
+        hi = min(n, lo + chunk)
+        if track_orientation:
+            e, dm, nb = _leap_range(pos_, vel_, ang_, ori_, frc_, trq_, ext_, ref_, mass, inertia, fixed, g0, g1, g2,
+                                    damping, dt, True, lo, hi)
+        else:
+            e, dm, nb = _leap_range_staged(pos_, vel_, ang_, frc_, trq_, ext_, ref_, mass, inertia, fixed, g0, g1,
+                                           g2, damping, dt, lo, hi, row)
+        acc[k, 0] = e
+        acc[k, 1] = dm
+        acc[k, 2] = nb
+
+
 @pkernel
 def leapfrog(pos, vel, angvel, orient, force, torque, ext_force, mass, inertia, fixed, gravity,
              damping, dt, ref_pos, track_orientation, out, stage):
@@ -269,18 +291,9 @@ def leapfrog(pos, vel, angvel, orient, force, torque, ext_force, mass, inertia, 
     # small scene's integration); the chunks, hence the results, do not depend on the groups
     ng = stage.shape[0]
     for t in prange(ng):
-        for k in range(t * _NCHUNK // ng, (t + 1) * _NCHUNK // ng):
-            lo = k * chunk
-            hi = min(n, lo + chunk)
-            if track_orientation:
-                e, dm, nb = _leap_range(pos_, vel_, ang_, ori_, frc_, trq_, ext_, ref_, mass, inertia, fixed, g0,
-                                        g1, g2, damping, dt, True, lo, hi)
-            else:
-                e, dm, nb = _leap_range_staged(pos_, vel_, ang_, frc_, trq_, ext_, ref_, mass, inertia, fixed, g0,
-                                               g1, g2, damping, dt, lo, hi, stage[t])
-            acc[k, 0] = e
-            acc[k, 1] = dm
-            acc[k, 2] = nb
+        # an int64 group index in both twins (prange's is unsigned): one compilation of the body
+        _leap_group(np.int64(t), ng, n, chunk, pos_, vel_, ang_, ori_, frc_, trq_, ext_, ref_, mass, inertia, fixed, g0, g1,
+                    g2, damping, dt, track_orientation, acc, stage[t])
     # the same left-to-right order as ndarray.sum / max over the chunks
     e = 0.0
     dm = 0.0
