@@ -4,7 +4,9 @@ The thesis's set-up (Ch. IV §3.2, Table IV.3) in YADE 2023.02a: ``pack.regularH
 by ``pack.inSphere``, JCFPM bonds made at the first step with ``interactionDetectionFactor
 = γ_int``, two rigid frictionless walls (FrictMat), the top one moving down at constant
 speed, NewtonIntegrator(damping), ``dt = safety × PWaveTimeStep()``. Writes the
-force–displacement history, the crack counts and the speed to ``out.json``.
+force–displacement history, the crack counts and the speed to ``out.json``, and the state
+the pieces are counted from: ball centres at the start and at the end, the bonded pairs
+made at the first step and which of them still hold at the end (cohesive).
 """
 import json
 import sys
@@ -56,14 +58,28 @@ O.engines = O.engines + [PyRunner(command="record()", iterPeriod=every)]
 O.step()  # bonding step
 n_bonds = sum(1 for i in O.interactions if i.isReal and isinstance(i.phys, JCFpmPhys) and i.phys.isCohesive)
 n_inter = sum(1 for i in O.interactions if i.isReal)
+bonds = sorted((min(i.id1, i.id2), max(i.id1, i.id2)) for i in O.interactions
+               if i.isReal and isinstance(i.phys, JCFpmPhys) and i.phys.isCohesive)
+start = [tuple(O.bodies[i].state.pos) for i in sp]
 bo1.aabbEnlargeFactor = -1
 ig2.interactionDetectionFactor = -1
 nsteps = cfg["steps"]
 t0 = time.time()
 O.run(nsteps - 1, True)
 wall = time.time() - t0
+
+
+def holds(a, b):
+    # a broken bond loses isCohesive; once its balls separate YADE erases the interaction
+    if not O.interactions.has(a, b):
+        return False
+    i = O.interactions[a, b]
+    return bool(i.isReal and isinstance(i.phys, JCFpmPhys) and i.phys.isCohesive)
+
+
 res = dict(n_balls=len(sp), n_bonds=n_bonds, n_interactions_step1=n_inter, dt=O.dt, steps=O.iter,
            wall_time=wall, it_per_s=(nsteps - 1) / wall, threads=O.numThreads, history=hist,
-           tensile=jcf.nbTensCracks, shear=jcf.nbShearCracks)
+           tensile=jcf.nbTensCracks, shear=jcf.nbShearCracks, ball_ids=list(sp), radius=r, start=start,
+           end=[tuple(O.bodies[i].state.pos) for i in sp], bonds=bonds, intact_end=[holds(a, b) for a, b in bonds])
 json.dump(res, open(out_path, "w"))
 print("YADE done", len(sp), n_bonds, O.iter, wall)

@@ -13,7 +13,15 @@ d = 7.5 mm). YADE runs ``validation/yade_crushing_script.py``. Checks (issue 4):
   < 90 % of the peak travel);
 * peak force within 10 %; bonds broken at the peak within 20 %.
 
-With ``--yade-steps`` YADE runs only the first iterations (a full YADE run of the 6.4k-ball
+Beside the checks it compares the bond networks pair by pair (YADE's balls matched to
+rockfill's by position, both centred on their carving) and, when YADE ran the whole test,
+the pieces each code leaves at the end, counted by the same functions
+(:func:`~rockfill.breakage.fragments.find_fragments` on the intact bonds,
+:func:`~rockfill.breakage.fragments.find_crack_pieces` on the open cracks; main pieces hold
+>= 10 % of the volume).
+
+``--yade-result out/de0.36mm/yade_out.json`` takes a finished YADE run instead of running
+it again. With ``--yade-steps`` YADE runs only the first iterations (a full YADE run of the 6.4k-ball
 particle takes about 30 min): the curve is compared on that part, the speed is
 extrapolated, and the peak and broken bonds are compared with YADE's full result on that
 scene quoted in issue 4 (641 N at 0.151 mm, ~250 bonds broken at the peak, 872 at the end,
@@ -64,7 +72,7 @@ def run_yade(cfg, steps, threads, out: Path):
 
     # YADE's own OpenMP defaults, not the wait policy rockfill set for its workers
     subprocess.run([exe, "-n", f"-j{threads}", "-x", str(YADE_SCRIPT), str(inp), str(res)], check=True,
-                   capture_output=True, timeout=7200, env=child_env())
+                   capture_output=True, timeout=6 * 3600, env=child_env())
     return json.loads(res.read_text())
 
 
@@ -91,11 +99,62 @@ def curve_error(rf_hist, y_hist, disp_peak, f_peak):
     return float(np.max(np.abs(f_rf - h[sel, 3]) / h[sel, 3]))
 
 
+def _yade_bonds(y):
+    """YADE's ball ids and its bonded pairs as rows of its ball list, ``(ids, pairs)``."""
+    ids = np.asarray(y["ball_ids"], np.int64)
+    row = np.full(ids.max() + 1, -1, np.int64)
+    row[ids] = np.arange(ids.size)
+    return ids, row[np.asarray(y["bonds"], np.int64).reshape(-1, 2)]
+
+
+def bond_networks(y, agg, broken=None) -> dict:
+    """YADE's bonded pairs against rockfill's, with YADE's balls matched to rockfill's by position.
+
+    With ``broken`` (rockfill's broken pairs, rows of ``agg``) and YADE's end state, the
+    bonds broken at the end are compared pair by pair too.
+    """
+    from scipy.spatial import cKDTree
+
+    ids, yb = _yade_bonds(y)
+    ys = np.asarray(y["start"], float)
+    rs = np.asarray(agg.positions, float)
+    # both carvings are spheres of the same lattice: their centroids coincide if the balls do
+    dist, match = cKDTree(rs - rs.mean(0)).query(ys - ys.mean(0))
+    tol = 1e-3 * agg.ball_diameter
+    mapped = np.sort(match[yb], axis=1)
+    ours = {tuple(b) for b in np.asarray(agg.bonds).tolist()}
+    theirs = {tuple(b) for b in mapped.tolist()}
+    out = dict(balls_matched=int((dist <= tol).sum()), balls=int(ids.size), max_offset=float(dist.max()),
+               bonds_both=len(ours & theirs), bonds_only_yade=len(theirs - ours), bonds_only_rockfill=len(ours - theirs))
+    if broken is not None and "intact_end" in y:
+        yk = {tuple(b) for b in mapped[~np.asarray(y["intact_end"], bool)].tolist()}
+        rk = {tuple(b) for b in np.sort(np.asarray(broken, np.int64).reshape(-1, 2), axis=1).tolist()}
+        out.update(broken_both=len(yk & rk), broken_only_yade=len(yk - rk), broken_only_rockfill=len(rk - yk))
+    return out
+
+
+def yade_pieces(y) -> dict:
+    """Pieces of YADE's particle at the end of its run, by rockfill's piece functions."""
+    from rockfill.breakage.fragments import find_crack_pieces, find_fragments
+
+    ids, pairs = _yade_bonds(y)
+    intact = np.asarray(y["intact_end"], bool)
+    radii = np.full(ids.size, float(y["radius"]))
+    pos = np.asarray(y["end"], float)
+    fb = find_fragments(radii, pairs, intact)
+    fc = find_crack_pieces(pos, radii, pairs, intact)
+    return dict(broken=int((~intact).sum()), main_pieces=int(fb.main_pieces(0.1).size),
+                crack_main_pieces=int(fc.main_pieces(0.1).size),
+                largest_fraction=float(fb.volume_fractions[0]), crack_largest=[float(v) for v in fc.volume_fractions[:3]])
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--ball-diameter", type=float, default=0.75e-3, help="d_e [m]")
     ap.add_argument("--yade-steps", type=int, default=None, help="run YADE only this many iterations")
     ap.add_argument("--threads", type=int, default=1, help="threads for both codes")
+    ap.add_argument("--yade-result", type=Path, default=None,
+                    help="a finished YADE run (its yade_out.json) instead of running YADE again")
     ap.add_argument("--out", type=Path, default=HERE / "out")
     args = ap.parse_args(argv)
     from rockfill.experiments.single_crushing import SingleParticleCrushingTest
@@ -109,7 +168,11 @@ def main(argv=None):
     ysteps = full if args.yade_steps is None else min(full, args.yade_steps)
     print(f"d_e = {args.ball_diameter * 1e3:g} mm: {scene.particles.n} balls, {scene.bonds.list.k} bonds, "
           f"dt = {scene.dt:.4g} s, {full} steps; YADE runs {ysteps}")
-    y = run_yade(cfg, ysteps, args.threads, out)
+    if args.yade_result is not None:
+        y = json.loads(args.yade_result.read_text())
+        ysteps = int(y["steps"])
+    else:
+        y = run_yade(cfg, ysteps, args.threads, out)
     print(f"YADE: {y['n_balls']} balls, {y['n_bonds']} bonds, {y['it_per_s']:.1f} it/s ({y['threads']} thread(s))")
     t0 = time.perf_counter()
     res = test.run()
@@ -126,7 +189,29 @@ def main(argv=None):
                    yade=dict(n_bonds=y["n_bonds"], it_per_s=y["it_per_s"], threads=y["threads"],
                              wall_time=y["wall_time"]),
                    speed_ratio=res.steps_per_second / y["it_per_s"])
+    if "bonds" in y:
+        # the crushing scene keeps the agglomerate's ball order: break rows are agglomerate rows
+        net = bond_networks(y, test.build_agglomerate(),
+                            res.breaks[["i", "j"]].to_numpy() if ysteps == full else None)
+        summary["bond_networks"] = net
+        print(f"bond networks: {net['balls_matched']} of {net['balls']} balls matched (max offset "
+              f"{net['max_offset']:.2e} m); bonds in both {net['bonds_both']}, only YADE {net['bonds_only_yade']}, "
+              f"only rockfill {net['bonds_only_rockfill']}")
+        if "broken_both" in net:
+            print(f"broken at the end: in both {net['broken_both']}, only YADE {net['broken_only_yade']}, "
+                  f"only rockfill {net['broken_only_rockfill']}")
     if ysteps == full:
+        if "bonds" in y:
+            yp = yade_pieces(y)
+            cp = res.crack_pieces
+            rp = dict(broken=int(len(res.breaks)), main_pieces=res.main_pieces[0], crack_main_pieces=res.main_pieces[1],
+                      largest_fraction=float(res.fragments.volume_fractions[0]),
+                      crack_largest=[float(v) for v in cp.volume_fractions[:3]])
+            summary["pieces_end"] = dict(yade=yp, rockfill=rp)
+            for name, v in (("YADE", yp), ("rockfill", rp)):
+                print(f"pieces at the end, {name:8s}: {v['broken']} broken bonds; main pieces by intact bonds "
+                      f"{v['main_pieces']} (largest {v['largest_fraction']:.1%}), by open cracks "
+                      f"{v['crack_main_pieces']} ({', '.join(f'{x:.1%}' for x in v['crack_largest'])})")
         f, tens, shear = yade_peak(y["history"])
         summary["yade"].update(peak_force=f.force, displacement_at_peak=f.displacement, broken_at_peak=[tens, shear],
                                broken_end=[y["tensile"], y["shear"]])
@@ -164,7 +249,8 @@ def main(argv=None):
     print(f"rockfill peak {res.peak_force:.1f} N at {res.displacement_at_peak * 1e3:.4f} mm, broken at peak "
           f"{res.broken_at_peak}, at the end {rf_end}, fragments {res.fragments.ball_counts[:4].tolist()}")
     print(f"speed: rockfill {res.steps_per_second:.0f} it/s, YADE {y['it_per_s']:.0f} it/s, "
-          f"ratio {summary['speed_ratio']:.1f}x ({args.threads} thread(s))")
+          f"ratio {summary['speed_ratio']:.1f}x ({args.threads} thread(s))"
+          + (" - YADE's figure is the reused run's, timed at another time" if args.yade_result else ""))
     return 0 if ok else 1
 
 
