@@ -55,8 +55,8 @@ def _bond_range(law, lo, hi, pos, vel, angvel, radius, ends, state, fresh, stiff
     compiled body (:func:`~rockfill.dem.kernels._jit.shared`), called once by the serial
     kernel and once per slab by the parallel one: one compilation for both, and a
     ``prange`` body that the parfor pass reads in no time.
-    ``ends = (bi, bj, order)``, ``stiff = (kn, ks, fn_max, fs_max)``, ``clock = (step, time, dt, slot)``: read-only tuples
-    (grouped when the helper was inlined: a call with more than 30 arguments compiles to
+    ``ends = (bi, bj, order)``, ``stiff = (kn, ks, fn_max, fs_max)``, ``clock = (step, time, dt, slot)``:
+    read-only tuples (grouped when the helper was inlined: a call with more than 30 arguments compiles to
     ``f(*args)``, which numba cannot inline; arrays written stay plain arguments). With
     ``scatter`` the force and its torques are added to ``out_f``, ``out_t`` (flat) at once,
     from registers (:func:`~rockfill.dem.kernels.forces._add_flat`).
@@ -174,9 +174,9 @@ def bond_forces_scatter(law, pos, vel, angvel, radius, bi, bj, state, fresh, kn,
     cnt = np.zeros(1, np.int64)
     scr = np.empty((_NG + _NK) * BOND_CHUNK)
     # int64 bounds and slot, as the slab kernel passes: one compilation of the body for both
-    _bond_range(law, np.int64(0), order.shape[0], _flat(pos), _flat(vel), _flat(angvel), radius, (bi, bj, order), state,
-                fresh, (kn, ks, fn_max, fs_max), tanphi, init_delta, _flat(normal), _flat(fs), fn_a, _flat(force),
-                _flat(cpoint), delta_a, bstep, bmode, _flat(bpos), btime, (step, time, dt, np.int64(0)), True,
+    _bond_range(law, np.int64(0), order.shape[0], _flat(pos), _flat(vel), _flat(angvel), radius, (bi, bj, order),
+                state, fresh, (kn, ks, fn_max, fs_max), tanphi, init_delta, _flat(normal), _flat(fs), fn_a,
+                _flat(force), _flat(cpoint), delta_a, bstep, bmode, _flat(bpos), btime, (step, time, dt, np.int64(0)), True,
                 _flat(out_f), _flat(out_t), cnt, scr)
     return cnt[0]
 

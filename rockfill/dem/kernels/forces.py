@@ -244,9 +244,9 @@ def pair_forces_scatter(law, pos, vel, angvel, radius, mass, material, mats, ci,
     """
     _zero(out_f, out_t)
     # int64 bounds, as the slab kernel passes: one compilation of the body for both
-    _pairs_in_order(law, order, np.int64(0), order.shape[0], _flat(pos), _flat(vel), _flat(angvel), radius, mass, material,
-                    mats, ci, cj, real, _flat(params), deltas, _flat(normal), _flat(cpoint), fn_a, _flat(fs_el),
-                    _flat(force), dt, _flat(out_f), _flat(out_t))
+    _pairs_in_order(law, order, np.int64(0), order.shape[0], _flat(pos), _flat(vel), _flat(angvel), radius, mass,
+                    material, mats, ci, cj, real, _flat(params), deltas, _flat(normal), _flat(cpoint), fn_a,
+                    _flat(fs_el), _flat(force), dt, _flat(out_f), _flat(out_t))
 
 
 @shared

@@ -292,8 +292,8 @@ def leapfrog(pos, vel, angvel, orient, force, torque, ext_force, mass, inertia, 
     ng = stage.shape[0]
     for t in prange(ng):
         # an int64 group index in both twins (prange's is unsigned): one compilation of the body
-        _leap_group(np.int64(t), ng, n, chunk, pos_, vel_, ang_, ori_, frc_, trq_, ext_, ref_, mass, inertia, fixed, g0, g1,
-                    g2, damping, dt, track_orientation, acc, stage[t])
+        _leap_group(np.int64(t), ng, n, chunk, pos_, vel_, ang_, ori_, frc_, trq_, ext_, ref_, mass, inertia, fixed,
+                    g0, g1, g2, damping, dt, track_orientation, acc, stage[t])
     # the same left-to-right order as ndarray.sum / max over the chunks
     e = 0.0
     dm = 0.0
