@@ -22,7 +22,7 @@ the pieces each code leaves at the end, counted by the same functions
 
 ``--yade-result out/de0.36mm/yade_out.json`` takes a finished YADE run instead of running
 it again. With ``--yade-steps`` YADE runs only the first iterations (a full YADE run of the 6.4k-ball
-particle takes about 30 min): the curve is compared on that part, the speed is
+particle takes 30 min on a fast machine, 2 h on a 2.0 GHz Xeon): the curve is compared on that part, the speed is
 extrapolated, and the peak and broken bonds are compared with YADE's full result on that
 scene quoted in issue 4 (641 N at 0.151 mm, ~250 bonds broken at the peak, 872 at the end,
 all tensile). Writes ``<out>/summary.json`` and the two histories; exit status 1 if a
