@@ -11,11 +11,13 @@ import math
 
 import numba
 import numpy as np
+import pytest
 
 from rockfill.dem.kernels import bonds as KB
 from rockfill.dem.kernels import forces as KF
 from rockfill.dem.kernels.geometry import rotate_shear
 from rockfill.dem.laws.base import law_force, law_mix
+from rockfill.dem.laws.hertz_mindlin import HertzMindlinLaw
 from rockfill.dem.laws.jcfpm import GONE, NO_BREAK, JCFPMLaw, bond_force
 from rockfill.dem.laws.linear import LinearLaw
 from rockfill.dem.materials import Material, pack_materials
@@ -47,8 +49,21 @@ def _add_to_bodies(pos, i, j, g, cp, out_f, out_t):
 
 
 @numba.njit
+def _add_with_levers(i, j, g, n, li, lj, out_f, out_t):
+    # YADE's form for spherical bodies: -g on i, +g on j, torques l_k n × (-g) on both
+    h = (-g[0], -g[1], -g[2])
+    for body, lev in ((i, li), (j, lj)):
+        sign = -1.0 if body == i else 1.0
+        for k in range(3):
+            out_f[body, k] += sign * g[k]
+        out_t[body, 0] += lev * (n[1] * h[2] - n[2] * h[1])
+        out_t[body, 1] += lev * (n[2] * h[0] - n[0] * h[2])
+        out_t[body, 2] += lev * (n[0] * h[1] - n[1] * h[0])
+
+
+@numba.njit
 def _pair_reference(law, pos, vel, w, rad, mass, mat, mats, ci, cj, real, params, deltas, normal, cpoint, fn_a,
-                    fs, force, dt, out_f, out_t):
+                    fs, force, dt, out_f, out_t, levers):
     out_f[:] = 0.0
     out_t[:] = 0.0
     for c in range(ci.shape[0]):
@@ -97,7 +112,10 @@ def _pair_reference(law, pos, vel, w, rad, mass, mat, mats, ci, cj, real, params
         for k in range(3):
             cpoint[c, k] = cp[k]
             force[c, k] = g[k]
-        _add_to_bodies(pos, i, j, g, cp, out_f, out_t)
+        if levers:
+            _add_with_levers(i, j, g, (nx, ny, nz), lever, rj - 0.5 * delta, out_f, out_t)
+        else:
+            _add_to_bodies(pos, i, j, g, cp, out_f, out_t)
 
 
 @numba.njit
@@ -148,7 +166,7 @@ def _bond_reference(law, pos, vel, w, rad, bi, bj, state, fresh, kn, ks, tanphi,
         if new == GONE:
             gone += 1
             continue
-        _add_to_bodies(pos, i, j, g, cp, out_f, out_t)
+        _add_with_levers(i, j, g, (nx, ny, nz), lever, rj - 0.5 * delta, out_f, out_t)
     return gone
 
 
@@ -161,7 +179,10 @@ def _cloud(seed, n=700):
     return rng, pos, rad, np.ascontiguousarray(i), np.ascontiguousarray(j)
 
 
-def test_chunked_pair_loop_bit_identical_to_one_pass():
+@pytest.mark.parametrize("law, levers", [(LinearLaw(beta_n=0.05, beta_s=0.05), True),
+                                         (HertzMindlinLaw(beta_n=0.05, beta_s=0.05), False)])
+def test_chunked_pair_loop_bit_identical_to_one_pass(law, levers):
+    """Linear: torques with YADE's CundallStrack levers; Hertz–Mindlin: at the contact point."""
     rng, pos, rad, i, j = _cloud(11)
     n = len(rad)
     c = ContactList.allocate(i, j)
@@ -173,7 +194,6 @@ def test_chunked_pair_loop_bit_identical_to_one_pass():
     mass = 2600 * 4 / 3 * np.pi * rad ** 3
     vel = rng.normal(0, 0.05, (n, 3))
     w = rng.normal(0, 20.0, (n, 3))
-    law = LinearLaw(beta_n=0.05, beta_s=0.05)
     ref = ContactList(**{k: v.copy() for k, v in c.arrays().items()})
     fa, ta, fb, tb = (np.zeros((n, 3)) for _ in range(4))
     old = numba.get_num_threads()
@@ -184,7 +204,7 @@ def test_chunked_pair_loop_bit_identical_to_one_pass():
             KF.pair_forces_scatter(law, p, vel, w, rad, mass, mat, mats, c.i, c.j, c.real, c.params, c.delta,
                                    c.normal, c.cpoint, c.fn, c.fs_el, c.force, 1e-4, np.arange(c.m), fa, ta)
             _pair_reference(law, p, vel, w, rad, mass, mat, mats, ref.i, ref.j, ref.real, ref.params, ref.delta,
-                            ref.normal, ref.cpoint, ref.fn, ref.fs_el, ref.force, 1e-4, fb, tb)
+                            ref.normal, ref.cpoint, ref.fn, ref.fs_el, ref.force, 1e-4, fb, tb, levers)
     finally:
         numba.set_num_threads(old)
     assert np.any(c.fs_el != 0) and 0 < c.real.mean() < 1

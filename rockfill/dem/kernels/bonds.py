@@ -17,7 +17,7 @@ import numpy as np
 from numba import prange
 
 from rockfill.dem.kernels._jit import kernel, pkernel, shared
-from rockfill.dem.kernels.forces import _add_flat, _flat
+from rockfill.dem.kernels.forces import _add_lever, _flat
 from rockfill.dem.kernels.geometry import PAIR_ROWS, gather_pair, pair_kinematics
 from rockfill.dem.laws.jcfpm import GONE, NO_BREAK, bond_force
 
@@ -59,7 +59,7 @@ def _bond_range(law, lo, hi, pos, vel, angvel, radius, ends, state, fresh, stiff
     read-only tuples (grouped when the helper was inlined: a call with more than 30 arguments compiles to
     ``f(*args)``, which numba cannot inline; arrays written stay plain arguments). With
     ``scatter`` the force and its torques are added to ``out_f``, ``out_t`` (flat) at once,
-    from registers (:func:`~rockfill.dem.kernels.forces._add_flat`).
+    from registers (:func:`~rockfill.dem.kernels.forces._add_lever`).
     """
     kn, ks, fn_max, fs_max = stiff
     step, time, dt, slot = clock
@@ -157,8 +157,9 @@ def _bond_range(law, lo, hi, pos, vel, angvel, radius, ends, state, fresh, stiff
                 gone[slot] += 1
                 continue
             if scatter:
-                _add_flat(i, -1.0, gx, gy, gz, px, py, pz, pos, out_f, out_t)
-                _add_flat(j, 1.0, gx, gy, gz, px, py, pz, pos, out_f, out_t)
+                # torques l_k n × (-f) on both balls, as YADE's JCFPM law for spherical bodies
+                _add_lever(i, j, gx, gy, gz, nx, ny, nz, g[q + _U(24) * W] - 0.5 * delta,
+                           g[q + _U(25) * W] - 0.5 * delta, out_f, out_t)
 
 
 @kernel

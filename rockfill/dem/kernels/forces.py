@@ -7,7 +7,10 @@ per thread (:func:`slab_labels`, :func:`slab_order`): the contacts that join two
 summed first on one thread, then every slab in parallel, each thread writing only its own
 spheres' rows. Every sphere receives its contacts in the same order on any thread count,
 so results are bit-identical between 1 and N threads for a given number of slabs. A bond
-kernel (JCFPM) does the same with its own list.
+kernel (JCFPM) does the same with its own list. Torques follow the law's YADE form
+(``lever_torque`` of :func:`~rockfill.dem.laws.base.register_law`): at the contact point
+(Hertz–Mindlin) or with the levers ``R_k - δ/2`` (linear, JCFPM bonds); walls always at
+the contact point.
 
 The sphere–sphere loops run in two passes per fixed block of candidates: a branch-free
 distance test that lists the candidates that touch (or stopped touching), then the force
@@ -36,7 +39,7 @@ from numba import prange
 
 from rockfill.dem.kernels._jit import inline, kernel, pkernel, shared
 from rockfill.dem.kernels.geometry import PAIR_ROWS, gather_pair, pair_kinematics, rotate_shear, sphere_wall
-from rockfill.dem.laws.base import law_energy, law_force, law_mix
+from rockfill.dem.laws.base import law_energy, law_force, law_lever_torque, law_mix
 
 
 # Unsigned flat indices: numba wraps negative signed indices (two extra integer ops per
@@ -207,8 +210,12 @@ def _pair_range(law, order, lo, hi, idx, pos, vel, angvel, radius, mass, materia
             if scatter:
                 i = _U3 * _U(ci[c])
                 j = _U3 * _U(cj[c])
-                _add_flat(i, -1.0, gx, gy, gz, cx, cy, cz, pos, out_f, out_t)
-                _add_flat(j, 1.0, gx, gy, gz, cx, cy, cz, pos, out_f, out_t)
+                if law_lever_torque(law):
+                    _add_lever(i, j, gx, gy, gz, nx, ny, nz, g[K0 + q + _U(15) * W] - 0.5 * delta,
+                               g[K0 + q + _U(16) * W] - 0.5 * delta, out_f, out_t)
+                else:
+                    _add_flat(i, -1.0, gx, gy, gz, cx, cy, cz, pos, out_f, out_t)
+                    _add_flat(j, 1.0, gx, gy, gz, cx, cy, cz, pos, out_f, out_t)
 
 
 @inline
@@ -228,6 +235,32 @@ def _add_flat(p, sign, fx, fy, fz, cx, cy, cz, pos, out_f, out_t):
     out_t[q] += ly * gz - lz * gy
     out_t[q + _U1] += lz * gx - lx * gz
     out_t[q + _U2] += lx * gy - ly * gx
+
+
+@inline
+def _add_lever(i, j, fx, fy, fz, nx, ny, nz, li, lj, out_f, out_t):
+    """``-f`` on sphere ``i``, ``+f`` on ``j`` (flat offsets), torques ``l_k n × (-f)`` on both.
+
+    YADE's form for spherical bodies (Law2_ScGeom_FrictPhys_CundallStrack,
+    JCFPM): the lever ``l_k = R_k - δ/2`` runs from each centre to the middle of the
+    overlap, so ``(x_c - x_k) × (∓f)`` is ``-l_k n × f`` for both spheres. ``x - f`` is
+    ``x + (-f)`` in IEEE arithmetic, so the force sums are those of :func:`_add_flat`.
+    """
+    tx = ny * fz - nz * fy
+    ty = nz * fx - nx * fz
+    tz = nx * fy - ny * fx
+    out_f[i] -= fx
+    out_f[i + _U1] -= fy
+    out_f[i + _U2] -= fz
+    out_t[i] -= li * tx
+    out_t[i + _U1] -= li * ty
+    out_t[i + _U2] -= li * tz
+    out_f[j] += fx
+    out_f[j + _U1] += fy
+    out_f[j + _U2] += fz
+    out_t[j] -= lj * tx
+    out_t[j + _U1] -= lj * ty
+    out_t[j + _U2] -= lj * tz
 
 
 @kernel

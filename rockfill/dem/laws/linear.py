@@ -37,6 +37,8 @@ class LinearLaw(NamedTuple):
     (``= ν k_n``), ``μ = tan min(φ_A, φ_B)`` (Eq. IV.10). A wall is a body of infinite
     radius: ``k_n = 2 E_A R_A`` (YADE instead uses the sphere radius twice, which gives
     ``E R`` for equal moduli). ``k_n``, ``k_s`` are fixed at creation.
+    Torques as YADE's CundallStrack for spherical bodies: ``(R_k - δ/2) n × (-f)`` on
+    both spheres (see :mod:`rockfill.dem.laws.base`).
     """
 
     beta_n: float = 0.0
@@ -86,4 +88,5 @@ def energy_linear(law, kn, ks, tanphi, m_eff, delta, fsx, fsy, fsz):
     return e
 
 
-register_law(LinearLaw, mix=mix_linear, force=force_linear, energy=energy_linear)
+# torques as CundallStrack with sphericalBodies (YADE's default): (R_k - δ/2) n × (-f) on both
+register_law(LinearLaw, mix=mix_linear, force=force_linear, energy=energy_linear, lever_torque=True)
