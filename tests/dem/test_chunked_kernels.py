@@ -211,6 +211,14 @@ def test_chunked_pair_loop_bit_identical_to_one_pass(law, levers):
     for name in ("real", "params", "delta", "normal", "cpoint", "fn", "fs_el", "force"):
         assert getattr(c, name).tobytes() == getattr(ref, name).tobytes(), name
     assert fa.tobytes() == fb.tobytes() and ta.tobytes() == tb.tobytes()
+    # either form is the torque of the contact force about each centre, (x_c - x_k) × (∓f),
+    # up to rounding (the last step's positions p)
+    k = c.real != 0
+    t = np.zeros((n, 3))
+    np.add.at(t, c.i[k], np.cross(c.cpoint[k] - p[c.i[k]], -c.force[k]))
+    np.add.at(t, c.j[k], np.cross(c.cpoint[k] - p[c.j[k]], c.force[k]))
+    assert np.abs(t).max() > 0
+    assert np.allclose(ta, t, rtol=0, atol=1e-9 * np.abs(t).max())
 
 
 def test_chunked_bond_loop_bit_identical_to_one_pass():
