@@ -110,11 +110,10 @@ def _ov_energy(law, p0, p1, p2, p3, delta, fsx, fsy, fsz):
 
 @overload(law_lever_torque, inline="always")
 def _ov_lever(law):
-    cls = getattr(law, "instance_class", None)
-    entry = _REGISTRY.get(cls)
-    if entry is None:
+    lever = _impl(law, 3)
+    if lever is None:
         return None
     # a constant of the law's type: the branch on it is gone once the kernel compiles
-    if entry[3]:
+    if lever:
         return lambda law: True
     return lambda law: False
