@@ -159,13 +159,33 @@ def assess_study(name: str, runs: pd.DataFrame, summary: pd.DataFrame, curves: d
             f["strength_cv_power_of_two_scales"] = float(np.std(sm[exact], ddof=1) / np.mean(sm[exact]))
             f["force_power_b_power_of_two_scales"] = _fit_power(s["diameter"][exact], pk[exact])[1]
     elif name == "size_flaws":
-        intact = s[s["flaw_volume_ratio"] == 0.0]
-        flawed = s[s["flaw_volume_ratio"] > 0.0]
+        intact = s[s["flaw_volume_ratio"] == 0.0].sort_values("diameter")
+        flawed = s[s["flaw_volume_ratio"] > 0.0].sort_values("diameter")
         a, b, r2 = _fit_power(intact["diameter"], intact["n_balls"])
-        f.update(ne_power_b=b, ne_power_r2=r2,
-                 strength_intact_largest=float(intact["strength_mean"].iloc[-1]),
-                 strength_flawed_largest=float(flawed["strength_mean"].iloc[-1]))
+
+        def largest(t):
+            return float(t["strength_mean"].iloc[-1]) if len(t) else float("nan")
+
+        f.update(ne_power_b=b, ne_power_r2=r2, strength_intact_largest=largest(intact),
+                 strength_flawed_largest=largest(flawed))
         f["check_flaws_weaken"] = bool(f["strength_flawed_largest"] < f["strength_intact_largest"])
+        # Fig. IV.16's text: "when the agglomerate contains more than 5000 balls, a constant σ_f
+        # is obtained even though the diameter of agglomerate continues to increase", for both
+        # kinds; the sizes are those whose intact carving holds >= 5000 balls (d_e/d <= 0.0514)
+        big = intact["diameter"].to_numpy(float)[intact["n_balls"].to_numpy() >= 5000]
+        for label, t in (("intact", intact), ("flawed", flawed)):
+            f[f"strength_{label}_by_diameter"] = {float(d): float(v) for d, v in zip(t["diameter"], t["strength_mean"])}
+            sel = t[np.isclose(t["diameter"].to_numpy(float)[:, None], big[None, :], rtol=1e-9).any(axis=1)]
+            # all tests, and (as a lab keeps them) those that failed by crushing, without the
+            # realisations that slipped between the platens or did not fail
+            for col, tail in (("strength_mean", ""), ("strength_mean_crushed", "_crushed")):
+                if col not in sel:
+                    continue
+                st = sel[col].to_numpy(float)
+                st = st[np.isfinite(st)]
+                spread = float(np.ptp(st) / st.mean()) if st.size > 1 else float("nan")
+                f[f"strength_spread_from_5000_{label}{tail}"] = spread
+                f[f"check_settled_at_5000_{label}{tail}"] = bool(spread < 0.1)
     elif name in ("flaw_size", "flaw_number", "flaw_ratio"):
         x = STUDIES[name].x
         grp = STUDIES[name].group

@@ -194,6 +194,35 @@ def test_assess_rev_settling_check_can_fail():
     assert set(figs) == {"strength"}
 
 
+def test_assess_size_flaws_checks_constant_strength_above_5000_balls():
+    # Fig. IV.16: σ_f constant from 5000 balls on; the flawed cases are judged at the diameters
+    # whose intact carving holds >= 5000 balls, whatever their own (10 % smaller) ball count
+    d = [6.75e-3, 7.5e-3, 8.625e-3, 9.75e-3]
+    summary = pd.DataFrame({
+        "diameter": d * 2, "flaw_volume_ratio": [0.0] * 4 + [0.1] * 4,
+        "n_balls": [4611, 6433, 9997, 14593, 4150, 5790, 8997, 13134],
+        "strength_mean": [14e6, 11.4e6, 11.0e6, 11.6e6, 9e6, 8e6, 6e6, 8.1e6], "peak_force_mean": 1.0})
+    runs = pd.DataFrame({"main_pieces": [1] * 8})
+    f = CS.assess_study("size_flaws", runs, summary)
+    assert f["check_settled_at_5000_intact"]
+    assert f["strength_spread_from_5000_intact"] == pytest.approx(0.6 / (34.0 / 3))
+    assert not f["check_settled_at_5000_flawed"]
+    assert f["strength_spread_from_5000_flawed"] == pytest.approx(2.1e6 / (22.1e6 / 3))
+    assert f["strength_intact_largest"] == 11.6e6 and f["check_flaws_weaken"]
+    assert f["strength_flawed_by_diameter"][9.75e-3] == 8.1e6
+    assert "check_settled_at_5000_flawed_crushed" not in f  # no failure flags in these runs
+    # over the tests that crushed: the flawed 8.625 mm case's 6 MPa came from a slipped realisation
+    summary["strength_mean_crushed"] = [14e6, 11.4e6, 11.0e6, 11.6e6, 9e6, 8e6, 7.9e6, 8.1e6]
+    f = CS.assess_study("size_flaws", runs, summary)
+    assert f["check_settled_at_5000_flawed_crushed"] and not f["check_settled_at_5000_flawed"]
+    assert f["strength_spread_from_5000_flawed_crushed"] == pytest.approx(0.2e6 / 8e6)
+    summary = summary.drop(columns="strength_mean_crushed")
+    # only one size above 5000 balls: nothing to compare, the check fails
+    one = summary[summary["diameter"] <= 7.5e-3]
+    g = CS.assess_study("size_flaws", runs, one)
+    assert not g["check_settled_at_5000_intact"] and np.isnan(g["strength_spread_from_5000_intact"])
+
+
 def test_rev_offsets_rows_are_seeded_lattice_offsets_on_the_lattice_builder():
     rows = CS.study_rows("rev_offsets", realisations=3, seed=5)
     assert len(rows) == 13 * 3  # Fig. IV.10's 12 ball diameters and the finer REV_EXTRA_BALL_DIAMETER
