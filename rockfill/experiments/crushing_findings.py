@@ -175,7 +175,8 @@ def assess_study(name: str, runs: pd.DataFrame, summary: pd.DataFrame, curves: d
         big = intact["diameter"].to_numpy(float)[intact["n_balls"].to_numpy() >= 5000]
         for label, t in (("intact", intact), ("flawed", flawed)):
             f[f"strength_{label}_by_diameter"] = {float(d): float(v) for d, v in zip(t["diameter"], t["strength_mean"])}
-            sel = t[np.isclose(t["diameter"].to_numpy(float)[:, None], big[None, :], rtol=1e-9).any(axis=1)]
+            # both kinds of a case take the same diameter value (one _si rounding per size)
+            sel = t[t["diameter"].isin(big)]
             # all tests, and (as a lab keeps them) those that failed by crushing, without the
             # realisations that slipped between the platens or did not fail
             for col, tail in (("strength_mean", ""), ("strength_mean_crushed", "_crushed")):
