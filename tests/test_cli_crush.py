@@ -2,6 +2,7 @@
 
 import json
 
+import pandas as pd
 import pytest
 
 from rockfill.cli.__main__ import main
@@ -103,6 +104,14 @@ def test_study_and_calibrate_commands(tmp_path, tiny, capsys):
     assert len(list((out / "rows").glob("*.json"))) == 4
     assert main(["crush", "study", "nonsense", "--out", str(out)]) == 2
     assert "unknown study" in capsys.readouterr().err
+    part = tmp_path / "part"
+    assert main(["crush", "study", "orientation", "--config", str(tiny), "--scheduler", "serial",
+                 "--out", str(part), "--quiet", "--where", "orientation>=60"]) == 0
+    assert sorted(pd.read_csv(part / "orientation_runs.csv")["orientation"]) == [60.0, 90.0]
+    assert main(["crush", "study", "orientation", "--config", str(tiny), "--out", str(part),
+                 "--where", "angle=30"]) == 2
+    err = capsys.readouterr().err
+    assert "where" in err and "angle=30" in err and "orientation" in err and len(err.strip().splitlines()) == 1
     cal = tmp_path / "cal"
     assert main(["crush", "calibrate", str(tiny), "--target-strength", "8", "--out", str(cal), "--quiet"]) == 0
     got = json.loads((cal / "calibration.json").read_text())["summary"]

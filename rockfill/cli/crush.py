@@ -14,7 +14,7 @@ and writes CSV/JSON results, PNG/SVG figures and an HTML report into ``--out``.
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Annotated, Optional
+from typing import Annotated, List, Optional
 
 import typer
 
@@ -158,6 +158,9 @@ def study(name: Annotated[str, typer.Argument(help="Study name (rockfill crush s
           scheduler: Annotated[Optional[str], typer.Option(help="Dask scheduler address tcp://…, or 'serial'.")] = None,
           realisations: Annotated[Optional[int], typer.Option(help="Seeds per flawed case, lattice offsets per case of rev_offsets (default 6, quick 2).")] = None,
           ball_diameter: Annotated[Optional[float], typer.Option(help="Reference ball diameter d_e [mm].")] = None,
+          where: Annotated[Optional[List[str]], typer.Option(help="Run only the cases with NAME OP VALUE, e.g. "
+                                                             "'diameter>=0.00675' (SI units of the _runs.csv; "
+                                                             "repeat for AND).")] = None,
           seed: int = 0, quiet: bool = False):
     """Run one parametric study (loading rate, REV, orientation, Buckingham, flaws, Weibull)."""
     from rich.console import Console
@@ -173,7 +176,7 @@ def study(name: Annotated[str, typer.Argument(help="Study name (rockfill crush s
     cfg = _load(config) if config is not None else None
     out = out or Path("rockfill-out") / name
     res = run_study(name, cfg, out_dir=out, quick=quick, realisations=realisations, seed=seed,
-                    ball_diameter=None if ball_diameter is None else ball_diameter * 1e-3,
+                    ball_diameter=None if ball_diameter is None else ball_diameter * 1e-3, where=where,
                     scheduler=scheduler, n_workers=workers, progress=not quiet)
     con = Console()
     if not quiet:

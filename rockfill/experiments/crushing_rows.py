@@ -21,7 +21,7 @@ from rockfill.errors import InputError
 from rockfill.experiments.crushing_registry import get_study
 
 __all__ = ["DEFAULT_CONFIG", "QUICK_BALL_DIAMETER", "CURVE_POINTS", "load_default_config", "study_rows",
-           "run_crushing_case", "summarise_crushing_result"]
+           "select_rows", "run_crushing_case", "summarise_crushing_result"]
 
 #: The Table IV.3 config shipped with rockfill.
 DEFAULT_CONFIG = Path(__file__).resolve().parent.parent / "data" / "configs" / "single_crushing.toml"
@@ -148,3 +148,75 @@ def study_rows(name: str, config=None, *, quick: bool = False, ball_diameter: fl
                          "case": case, "realisation": r,
                          "diameter": full["agglomerate"]["diameter"], **labels})
     return rows
+
+
+#: row entries that are not case values (``select_rows`` cannot filter on them)
+_NOT_CASE_VALUES = ("key", "base", "overrides", "study")
+# two-character operators first, so that ">=" is not read as ">"
+_OPERATORS = (">=", "<=", "!=", "==", "=", ">", "<")
+
+
+def _condition(text: str, names: list[str]):
+    t = str(text).replace(" ", "")
+    for op in _OPERATORS:
+        name, sep, value = t.partition(op)
+        if sep and name and value:
+            break
+    else:
+        raise InputError("not a condition NAME OP VALUE", field="where", value=text,
+                         allowed=f"operators {' '.join(_OPERATORS)}, e.g. diameter>=0.00675")
+    if name not in names:
+        raise InputError("no such case value", field="where", value=text, allowed=", ".join(names))
+    try:
+        return name, op, float(value)
+    except ValueError:
+        if op not in ("=", "==", "!="):
+            raise InputError(f"'{op}' needs a number", field="where", value=text) from None
+        return name, op, value
+
+
+def _holds(x, op, v) -> bool:
+    if isinstance(v, float) and isinstance(x, (int, float)) and not isinstance(x, bool):
+        # the rows' values are rounded to 6 significant digits: equal means equal to those
+        eq = bool(np.isclose(x, v, rtol=1e-9, atol=0.0))
+        return {"=": eq, "==": eq, "!=": not eq, ">=": eq or x > v, "<=": eq or x < v,
+                ">": not eq and x > v, "<": not eq and x < v}[op]
+    if op in ("=", "==", "!="):
+        return (str(x) == str(v)) == (op != "!=")
+    return False  # an order between a number and a text
+
+
+def select_rows(rows: list[dict], where) -> list[dict]:
+    """The rows of :func:`study_rows` whose case values meet every condition of ``where``.
+
+    Parameters
+    ----------
+    rows : list of dict
+    where : str or list of str
+        Conditions ``NAME OP VALUE`` with ``OP`` one of ``= == != >= <= > <``, on the
+        rows' case values (``case``, ``realisation``, ``diameter`` [m] and the study's own,
+        e.g. ``flaw_volume_ratio``), in the SI units of the study's ``_runs.csv``; all must
+        hold. Numbers are equal within 1e-9 relative.
+
+    Returns
+    -------
+    list of dict
+        The rows kept, in their order. A finished row keeps its key, so a later full run
+        of the study reuses it.
+
+    Raises
+    ------
+    InputError
+        A malformed condition, a name that is not a case value (the error lists them), or
+        no row left.
+    """
+    conds = [where] if isinstance(where, str) else list(where)
+    if not rows or not conds:
+        return list(rows)
+    names = sorted({k for r in rows for k in r if k not in _NOT_CASE_VALUES})
+    parsed = [_condition(c, names) for c in conds]
+    kept = [r for r in rows if all(n in r and _holds(r[n], op, v) for n, op, v in parsed)]
+    if not kept:
+        raise InputError(f"no case of study '{rows[0]['study']}' meets it", field="where",
+                         value=" and ".join(conds))
+    return kept

@@ -93,13 +93,13 @@ from rockfill.experiments.crushing_registry import (
     _EXACT_SCALES, REV_EXTRA_BALL_DIAMETER, REV_SECOND_ORIENTATION_FROM, STUDIES, THESIS_BALLS,
     THESIS_FLAW_NUMBERS, StudyDefinition, get_study)
 from rockfill.experiments.crushing_rows import (
-    CURVE_POINTS, DEFAULT_CONFIG, QUICK_BALL_DIAMETER, load_default_config, run_crushing_case, study_rows,
-    summarise_crushing_result)
+    CURVE_POINTS, DEFAULT_CONFIG, QUICK_BALL_DIAMETER, load_default_config, run_crushing_case, select_rows,
+    study_rows, summarise_crushing_result)
 from rockfill.experiments.crushing_tables import _split_curves, tabulate_study
 
 __all__ = ["STUDIES", "StudyDefinition", "StudyResult", "DEFAULT_CONFIG", "QUICK_BALL_DIAMETER",
-           "load_default_config", "get_study", "valid_tests", "weibull_records", "study_rows", "run_crushing_case",
-           "summarise_crushing_result", "tabulate_study", "assess_study", "plot_study", "run_study"]
+           "load_default_config", "get_study", "valid_tests", "weibull_records", "study_rows", "select_rows",
+           "run_crushing_case", "summarise_crushing_result", "tabulate_study", "assess_study", "plot_study", "run_study"]
 
 
 def plot_study(name: str, runs: pd.DataFrame, summary: pd.DataFrame, curves: dict) -> dict:
@@ -152,7 +152,8 @@ class StudyResult:
 
 def run_study(name: str, config=None, *, out_dir, quick: bool = False, ball_diameter: float | None = None,
               realisations: int | None = None, seed: int = 0, max_strain: float | None = None,
-              scheduler: str | None = None, n_workers: int | None = None, progress: bool = True) -> StudyResult:
+              where=None, scheduler: str | None = None, n_workers: int | None = None,
+              progress: bool = True) -> StudyResult:
     """Run one study through :func:`run_ensemble` and write its tables, figures and report.
 
     Parameters
@@ -165,6 +166,9 @@ def run_study(name: str, config=None, *, out_dir, quick: bool = False, ball_diam
         Output folder; finished simulations are kept in ``<out_dir>/rows`` so a rerun resumes.
     quick, ball_diameter, realisations, seed, max_strain
         See :func:`study_rows`.
+    where : str or list of str, optional
+        Run only the cases that meet these conditions (:func:`select_rows`, e.g.
+        ``"diameter>=0.00675"``); tables, findings and figures cover those cases.
     scheduler, n_workers
         See :func:`run_ensemble`: ``None`` = local Dask cluster, ``"serial"``, or an address.
     progress : bool
@@ -181,6 +185,8 @@ def run_study(name: str, config=None, *, out_dir, quick: bool = False, ball_diam
     out = Path(out_dir)
     rows = study_rows(name, config, quick=quick, ball_diameter=ball_diameter, realisations=realisations,
                       seed=seed, max_strain=max_strain)
+    if where:
+        rows = select_rows(rows, where)
     table = run_ensemble(run_crushing_case, rows, out_dir=out, scheduler=scheduler, n_workers=n_workers,
                          progress=progress, description=f"study {name}")
     runs, curves = _split_curves(table)
