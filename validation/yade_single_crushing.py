@@ -2,11 +2,14 @@
 
     python validation/yade_single_crushing.py                        # d_e = 0.75 mm (603 balls), both full
     python validation/yade_single_crushing.py --ball-diameter 0.36e-3 --yade-steps 3000
+    python validation/yade_single_crushing.py --ball-diameter 0.36e-3 --diameter 9.75e-3 --yade-steps 170000
 
 The same agglomerate is built in both (``pack.regularHexa`` in ``inSphere`` of 7.76 mm,
 JCFPM bonds made at the first step with γ_int = 1, Table IV.3 parameters, rigid
 frictionless plane platens, damping 0.8, 0.02 m/s, dt = 0.5 × P-wave step, 3 % of
-d = 7.5 mm). YADE runs ``validation/yade_crushing_script.py``. Checks (issue 4):
+d = 7.5 mm). ``--diameter`` gives another particle size d at the same d_e, carved as the
+``size_flaws`` study (Fig. IV.16) carves it: a sphere of 7.76 mm × d / 7.5 mm. YADE runs
+``validation/yade_crushing_script.py``. Checks (issue 4):
 
 * initial bond count equal within 1 %;
 * force–displacement before failure within 5 % (YADE points with F > 10 % and travel
@@ -25,7 +28,8 @@ it again. With ``--yade-steps`` YADE runs only the first iterations (a full YADE
 particle takes 30 min on a fast machine, 2 h on a 2.0 GHz Xeon): the curve is compared on that part, the speed is
 extrapolated, and the peak and broken bonds are compared with YADE's full result on that
 scene quoted in issue 4 (641 N at 0.151 mm, ~250 bonds broken at the peak, 872 at the end,
-all tensile). Writes ``<out>/summary.json`` and the two histories; exit status 1 if a
+all tensile). A partial YADE run that went on past its main drop (the force below half its
+peak by the end) has its own peak and broken bonds compared instead. Writes ``<out>/summary.json`` and the two histories; exit status 1 if a
 check fails.
 """
 
@@ -46,10 +50,18 @@ YADE_SCRIPT = HERE / "yade_crushing_script.py"
 QUOTED_036 = dict(peak_force=641.0, displacement_at_peak=0.151e-3, broken_at_peak=250, broken_end=872)
 
 
-def make_config(ball_diameter, threads):
+THESIS_DIAMETER = 7.5e-3
+THESIS_CARVE = 7.76e-3
+
+
+def make_config(ball_diameter, threads, diameter=THESIS_DIAMETER):
     from rockfill.experiments.single_crushing import CrushingConfig
 
-    return CrushingConfig.from_dict({"agglomerate": {"ball_diameter": ball_diameter, "builder": "yade"},
+    # 6 significant digits, as the size_flaws study's cases: YADE's rounding-made bond
+    # network depends on the last bit of the carving radius
+    carve = float(f"{THESIS_CARVE * diameter / THESIS_DIAMETER:.6g}")
+    return CrushingConfig.from_dict({"agglomerate": {"ball_diameter": ball_diameter, "builder": "yade",
+                                                     "diameter": diameter, "carve_diameter": carve},
                                      "platen": {"shape": "plane"}, "run": {"threads": threads}})
 
 
@@ -76,13 +88,13 @@ def run_yade(cfg, steps, threads, out: Path):
     return json.loads(res.read_text())
 
 
-def yade_peak(hist):
+def yade_peak(hist, diameter=THESIS_DIAMETER):
     """YADE's failure point through the same lab function as rockfill's record."""
     from rockfill.lab.crushing import find_failure
     from rockfill.records import CrushingRecord
 
     h = np.asarray(hist, float)
-    rec = CrushingRecord("yade", 7.5e-3, h[:, 2], h[:, 3], origin="simulation")
+    rec = CrushingRecord("yade", diameter, h[:, 2], h[:, 3], origin="simulation")
     f = find_failure(rec)
     tens = int(h[f.index, 5])
     shear = int(h[f.index, 6])
@@ -151,6 +163,8 @@ def yade_pieces(y) -> dict:
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--ball-diameter", type=float, default=0.75e-3, help="d_e [m]")
+    ap.add_argument("--diameter", type=float, default=THESIS_DIAMETER,
+                    help="particle diameter d [m] (Table IV.3: 7.5 mm); carved at 7.76 mm × d / 7.5 mm")
     ap.add_argument("--yade-steps", type=int, default=None, help="run YADE only this many iterations")
     ap.add_argument("--threads", type=int, default=1, help="threads for both codes")
     ap.add_argument("--yade-result", type=Path, default=None,
@@ -159,14 +173,15 @@ def main(argv=None):
     args = ap.parse_args(argv)
     from rockfill.experiments.single_crushing import SingleParticleCrushingTest
 
-    out = args.out / f"de{args.ball_diameter * 1e3:g}mm"
+    thesis_d = abs(args.diameter - THESIS_DIAMETER) < 1e-12
+    out = args.out / (f"de{args.ball_diameter * 1e3:g}mm" + ("" if thesis_d else f"_d{args.diameter * 1e3:g}mm"))
     out.mkdir(parents=True, exist_ok=True)
-    cfg = make_config(args.ball_diameter, args.threads)
+    cfg = make_config(args.ball_diameter, args.threads, args.diameter)
     test = SingleParticleCrushingTest(cfg)
     scene, _, _ = test.build_scene()
     full = test.n_steps(scene.dt)
     ysteps = full if args.yade_steps is None else min(full, args.yade_steps)
-    print(f"d_e = {args.ball_diameter * 1e3:g} mm: {scene.particles.n} balls, {scene.bonds.list.k} bonds, "
+    print(f"d = {args.diameter * 1e3:g} mm, d_e = {args.ball_diameter * 1e3:g} mm: {scene.particles.n} balls, {scene.bonds.list.k} bonds, "
           f"dt = {scene.dt:.4g} s, {full} steps; YADE runs {ysteps}")
     if args.yade_result is not None:
         y = json.loads(args.yade_result.read_text())
@@ -184,7 +199,7 @@ def main(argv=None):
     checks = {}
     checks["bonds"] = (res.n_bonds, y["n_bonds"], abs(res.n_bonds - y["n_bonds"]) / y["n_bonds"], 0.01)
     rf_end = int((res.breaks["mode"] == "tensile").sum()), int((res.breaks["mode"] == "shear").sum())
-    summary = dict(ball_diameter=args.ball_diameter, n_balls=res.n_balls, steps_full=full, yade_steps=ysteps,
+    summary = dict(diameter=args.diameter, ball_diameter=args.ball_diameter, n_balls=res.n_balls, steps_full=full, yade_steps=ysteps,
                    rockfill=dict(res.summary(), it_per_s=res.steps_per_second),
                    yade=dict(n_bonds=y["n_bonds"], it_per_s=y["it_per_s"], threads=y["threads"],
                              wall_time=y["wall_time"]),
@@ -212,23 +227,31 @@ def main(argv=None):
                 print(f"pieces at the end, {name:8s}: {v['broken']} broken bonds; main pieces by intact bonds "
                       f"{v['main_pieces']} (largest {v['largest_fraction']:.1%}), by open cracks "
                       f"{v['crack_main_pieces']} ({', '.join(f'{x:.1%}' for x in v['crack_largest'])})")
-        f, tens, shear = yade_peak(y["history"])
+    h = np.asarray(y["history"], float)
+    f, tens, shear = yade_peak(y["history"], args.diameter)
+    # a partial run that went on past the main drop has a peak of its own
+    past_drop = ysteps < full and f.index + 1 < len(h) and float(h[f.index:, 3].min()) < 0.5 * f.force
+    if ysteps < full:
+        summary["yade"]["extrapolated_full_run_s"] = full / y["it_per_s"]
+        summary["yade"]["last_point"] = h[-1].tolist()
+        summary["yade"]["past_main_drop"] = bool(past_drop)
+    if ysteps == full or past_drop:
         summary["yade"].update(peak_force=f.force, displacement_at_peak=f.displacement, broken_at_peak=[tens, shear],
-                               broken_end=[y["tensile"], y["shear"]])
+                               **{"broken_end" if ysteps == full else "broken_at_stop": [y["tensile"], y["shear"]]})
         err = curve_error(res.history, y["history"], f.displacement, f.force)
         checks["curve"] = (err, 0.0, err, 0.05)
         checks["peak_force"] = (res.peak_force, f.force, abs(res.peak_force - f.force) / f.force, 0.10)
         ref_b = max(1, tens + shear)
         got_b = sum(res.broken_at_peak)
         checks["broken_at_peak"] = (got_b, tens + shear, abs(got_b - (tens + shear)) / ref_b, 0.20)
+        print(f"YADE peak {f.force:.1f} N at {f.displacement * 1e3:.4f} mm (sigma_f {f.force / args.diameter ** 2 / 1e6:.2f}"
+              f" MPa), broken at peak {[tens, shear]}" + ("" if ysteps == full else
+                                                          f"; run stopped at {h[-1, 2] * 1e3:.4f} mm"))
     else:
-        h = np.asarray(y["history"], float)
         # the part YADE ran is the start of the elastic branch: compare above 10 % of its last force
         err = curve_error(res.history, y["history"], np.inf, float(h[:, 3].max()))
         checks["curve (YADE part)"] = (err, 0.0, err, 0.05)
-        summary["yade"]["extrapolated_full_run_s"] = full / y["it_per_s"]
-        summary["yade"]["last_point"] = h[-1].tolist()
-        if abs(args.ball_diameter - 0.36e-3) < 1e-12:
+        if abs(args.ball_diameter - 0.36e-3) < 1e-12 and thesis_d:
             q = QUOTED_036
             summary["yade_quoted"] = q
             checks["peak_force (quoted)"] = (res.peak_force, q["peak_force"],
@@ -246,7 +269,8 @@ def main(argv=None):
         good = bool(v[2] <= v[3])
         ok &= good
         print(f"{k:28s} {v[0]:12.5g} {v[1]:12.5g} {v[2]:9.3%} {v[3]:5.0%} {'ok' if good else 'FAIL'}")
-    print(f"rockfill peak {res.peak_force:.1f} N at {res.displacement_at_peak * 1e3:.4f} mm, broken at peak "
+    print(f"rockfill peak {res.peak_force:.1f} N at {res.displacement_at_peak * 1e3:.4f} mm "
+          f"(sigma_f {res.peak_force / args.diameter ** 2 / 1e6:.2f} MPa), broken at peak "
           f"{res.broken_at_peak}, at the end {rf_end}, fragments {res.fragments.ball_counts[:4].tolist()}")
     print(f"speed: rockfill {res.steps_per_second:.0f} it/s, YADE {y['it_per_s']:.0f} it/s, "
           f"ratio {summary['speed_ratio']:.1f}x ({args.threads} thread(s))"

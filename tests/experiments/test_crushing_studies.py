@@ -269,3 +269,42 @@ def test_crushed_strength_leaves_out_slipped_and_unfailed_runs():
     assert not f["check_settled_at_5000"] and f["check_settled_at_5000_crushed"]
     assert f["n_crushed_by_n_balls"] == {6433: 2, 8300: 3}
     assert set(CS.plot_study("rev_offsets", runs, s, {})) == {"strength"}
+
+
+def test_yade_validation_carves_each_size_as_the_size_flaws_study():
+    # validation/yade_single_crushing.py --diameter compares rockfill and YADE on the
+    # size_flaws study's own particle (Fig. IV.16): same d, carving sphere and network
+    import importlib.util
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parents[2] / "validation" / "yade_single_crushing.py"
+    spec = importlib.util.spec_from_file_location("yade_single_crushing", path)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    rows = CS.study_rows("size_flaws", realisations=1)
+    intact = [r for r in rows if r["flaw_volume_ratio"] == 0]
+    assert len(intact) == 10
+    for r in intact:
+        study = with_overrides(CrushingConfig(), r["overrides"]).agglomerate
+        val = mod.make_config(0.36e-3, 1, r["diameter"]).agglomerate
+        assert (val.diameter, val.carve_diameter, val.ball_diameter, val.builder, val.gamma_int) == \
+            (study.diameter, study.carve_diameter, study.ball_diameter, study.builder, study.gamma_int)
+    thesis = mod.make_config(0.36e-3, 1).agglomerate
+    assert (thesis.diameter, thesis.carve_diameter) == (7.5e-3, 7.76e-3)
+
+
+def test_select_rows_keeps_the_cases_that_meet_every_condition():
+    rows = CS.study_rows("size_flaws", realisations=2)
+    big = CS.select_rows(rows, "diameter>=0.00675")
+    assert sorted({r["diameter"] for r in big}) == [0.00675, 0.0075, 0.008625, 0.00975]
+    assert len(big) == 4 * 3 and [r["key"] for r in big] == [r["key"] for r in rows if r["diameter"] >= 0.00675]
+    # = is equality within round-off, > leaves the bound out, conditions are ANDed
+    assert [r["diameter"] for r in CS.select_rows(rows, ["diameter = 7.5e-3", "flaw_volume_ratio=0"])] == [0.0075]
+    assert 0.00975 not in {r["diameter"] for r in CS.select_rows(rows, "diameter<0.00975")}
+    assert {r["realisation"] for r in CS.select_rows(rows, ["flaw_volume_ratio>0", "realisation!=1"])} == {0}
+    assert CS.select_rows(rows, []) == rows
+    for bad, text in (("diam>=1", "allowed: case, diameter, flaw_volume_ratio, realisation"),
+                      ("diameter~1", "not a condition"), ("diameter>=1", "no case of study 'size_flaws'"),
+                      ("realisation>x", "'>' needs a number")):
+        with pytest.raises(InputError, match=text):
+            CS.select_rows(rows, bad)
