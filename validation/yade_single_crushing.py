@@ -28,8 +28,10 @@ it again. With ``--yade-steps`` YADE runs only the first iterations (a full YADE
 particle takes 30 min on a fast machine, 2 h on a 2.0 GHz Xeon): the curve is compared on that part, the speed is
 extrapolated, and the peak and broken bonds are compared with YADE's full result on that
 scene quoted in issue 4 (641 N at 0.151 mm, ~250 bonds broken at the peak, 872 at the end,
-all tensile). A partial YADE run that went on past its main drop (the force below half its
-peak by the end) has its own peak and broken bonds compared instead. Writes ``<out>/summary.json`` and the two histories; exit status 1 if a
+all tensile). A partial YADE run that went on past its main drop (the failure rule of
+:func:`~rockfill.lab.crushing.find_failure`: the force fell more than 30 % below the load carried,
+and it did not climb back to the peak before YADE stopped) has its own peak and broken bonds
+compared instead. Writes ``<out>/summary.json`` and the two histories; exit status 1 if a
 check fails.
 """
 
@@ -99,6 +101,17 @@ def yade_peak(hist, diameter=THESIS_DIAMETER):
     tens = int(h[f.index, 5])
     shear = int(h[f.index, 6])
     return f, tens, shear
+
+
+def went_past_main_drop(hist, failure) -> bool:
+    """Whether a partial YADE run went on past its main drop, so that it has a peak of its own.
+
+    ``failure`` is :func:`yade_peak`'s: the lab rule found a drop of more than 30 % of the load
+    carried (its recovery window of 1 % of d may be cut short by the stop), and the force did
+    not come back to the peak by the run's last point.
+    """
+    f = np.asarray(hist, float)[:, 3]
+    return failure.rule == "main drop" and float(f[failure.index + 1:].max(initial=-np.inf)) < failure.force
 
 
 def curve_error(rf_hist, y_hist, disp_peak, f_peak):
@@ -229,8 +242,7 @@ def main(argv=None):
                       f"{v['crack_main_pieces']} ({', '.join(f'{x:.1%}' for x in v['crack_largest'])})")
     h = np.asarray(y["history"], float)
     f, tens, shear = yade_peak(y["history"], args.diameter)
-    # a partial run that went on past the main drop has a peak of its own
-    past_drop = ysteps < full and f.index + 1 < len(h) and float(h[f.index:, 3].min()) < 0.5 * f.force
+    past_drop = ysteps < full and went_past_main_drop(h, f)
     if ysteps < full:
         summary["yade"]["extrapolated_full_run_s"] = full / y["it_per_s"]
         summary["yade"]["last_point"] = h[-1].tolist()

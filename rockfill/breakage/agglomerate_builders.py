@@ -159,7 +159,8 @@ def _rotate_about(points, center, orientation, axis):
 def bond_pairs_yade(positions, radii, gamma_int=1.0) -> np.ndarray:
     """Bonds that YADE's JCFPM creates at the first step (Eq. IV.11, as YADE evaluates it).
 
-    A pair bonds iff ``(γ_int (R_A + R_B))² − |x_B − x_A|² ≥ 0`` in float64, the test of
+    A pair bonds iff ``(γ_int (R_A + R_B))² − |x_B − x_A|² ≥ 0`` in float64 with
+    ``|n|² = n_x² + (n_y² + n_z²)`` summed in that order, the test of
     ``Ig2_Sphere_Sphere_ScGeom`` with ``interactionDetectionFactor = γ_int``; every geometry
     created at iteration 0 becomes cohesive (``cohesiveTresholdIteration = 1``).
 
@@ -195,7 +196,10 @@ def bond_pairs_yade(positions, radii, gamma_int=1.0) -> np.ndarray:
     cand = np.sort(cand, axis=1)
     a, b = cand[:, 0], cand[:, 1]
     n = p[b] - p[a]
-    sq = (n[:, 0] * n[:, 0] + n[:, 1] * n[:, 1]) + n[:, 2] * n[:, 2]
+    # YADE 2023.02a's squaredNorm sums as x² + (y² + z²): on 300 pairs at 2r whose rounding
+    # tells the orders apart it bonded exactly those; (x² + y²) + z² differs on 12 of the
+    # 24,997 bonds of the 8.625 mm particle and on 34 of 38,027 at 9.75 mm
+    sq = n[:, 0] * n[:, 0] + (n[:, 1] * n[:, 1] + n[:, 2] * n[:, 2])
     reach = gamma_int * (r[a] + r[b])
     ok = reach * reach - sq >= 0.0
     out = cand[ok]

@@ -48,7 +48,11 @@ def test_coarsest_ball_size_gives_24_balls():
 
 @pytest.mark.parametrize("name, d, d_e", [("d7.76_de0.36", 7.76e-3, 0.36e-3),
                                           ("d7.76_de0.75", 7.76e-3, 0.75e-3),
-                                          ("d7.50_de0.36", 7.50e-3, 0.36e-3)])
+                                          ("d7.50_de0.36", 7.50e-3, 0.36e-3),
+                                          # the size_flaws study's 8.625 and 9.75 mm particles: YADE sums
+                                          # |n|² as x² + (y² + z²); (x² + y²) + z² misses 12 and 34 bonds
+                                          ("d8.924_de0.36", 8.924e-3, 0.36e-3),
+                                          ("d10.088_de0.36", 10.088e-3, 0.36e-3)])
 def test_yade_builder_matches_yade_bond_for_bond(name, d, d_e):
     agg = build_agglomerate_yade(d, d_e)
     np.testing.assert_array_equal(agg.positions, YADE[name + "_positions"])

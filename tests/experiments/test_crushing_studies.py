@@ -271,9 +271,7 @@ def test_crushed_strength_leaves_out_slipped_and_unfailed_runs():
     assert set(CS.plot_study("rev_offsets", runs, s, {})) == {"strength"}
 
 
-def test_yade_validation_carves_each_size_as_the_size_flaws_study():
-    # validation/yade_single_crushing.py --diameter compares rockfill and YADE on the
-    # size_flaws study's own particle (Fig. IV.16): same d, carving sphere and network
+def _yade_validation_module():
     import importlib.util
     from pathlib import Path
 
@@ -281,6 +279,13 @@ def test_yade_validation_carves_each_size_as_the_size_flaws_study():
     spec = importlib.util.spec_from_file_location("yade_single_crushing", path)
     mod = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(mod)
+    return mod
+
+
+def test_yade_validation_carves_each_size_as_the_size_flaws_study():
+    # validation/yade_single_crushing.py --diameter compares rockfill and YADE on the
+    # size_flaws study's own particle (Fig. IV.16): same d, carving sphere and network
+    mod = _yade_validation_module()
     rows = CS.study_rows("size_flaws", realisations=1)
     intact = [r for r in rows if r["flaw_volume_ratio"] == 0]
     assert len(intact) == 10
@@ -308,3 +313,29 @@ def test_select_rows_keeps_the_cases_that_meet_every_condition():
                       ("realisation>x", "'>' needs a number")):
         with pytest.raises(InputError, match=text):
             CS.select_rows(rows, bad)
+
+
+def test_partial_yade_run_has_its_own_peak_only_past_an_unrecovered_main_drop():
+    # YADE's history rows: step, time, platen travel, force, bottom force, tensile, shear breaks
+    mod = _yade_validation_module()
+    d = 9.75e-3
+    u = np.linspace(0.0, 0.3e-3, 301)
+
+    def hist(force):
+        return np.column_stack([np.arange(u.size), u, u, force, force, np.zeros(u.size), np.zeros(u.size)])
+
+    rise = 5e6 * u  # 5 N per µm up to the peak at 0.18 mm (900 N)
+    k = 180
+    drop30 = np.where(np.arange(u.size) <= k, rise, 0.69 * rise[k])  # the 9.75 mm run: 884 N -> 0.70 of it
+    f, _, _ = mod.yade_peak(hist(drop30), d)
+    assert f.rule == "main drop" and f.index == k and mod.went_past_main_drop(hist(drop30), f)
+    drop20 = np.where(np.arange(u.size) <= k, rise, 0.8 * rise[k])  # not a main drop of the lab rule
+    f, _, _ = mod.yade_peak(hist(drop20), d)
+    assert not mod.went_past_main_drop(hist(drop20), f)
+    # a drop the force climbs back from, after the lab rule's recovery window (1 % of d = 97.5 µm)
+    back = drop30.copy()
+    back[-10:] = 1.05 * rise[k]
+    f, _, _ = mod.yade_peak(hist(back), d)
+    assert f.rule == "main drop" and not mod.went_past_main_drop(hist(back), f)
+    f, _, _ = mod.yade_peak(hist(rise), d)  # still on the elastic branch
+    assert not mod.went_past_main_drop(hist(rise), f)

@@ -12,6 +12,10 @@ CASES = {  # name: (inSphere radius [m], ball radius [m], gamma_int)
     "d7.76_de0.36": (3.88e-3, 0.18e-3, 1.0),
     "d7.76_de0.75": (3.88e-3, 0.375e-3, 1.0),
     "d7.50_de0.36": (3.75e-3, 0.18e-3, 1.0),
+    # the size_flaws study's 8.625 and 9.75 mm particles (carved at 7.76 mm x d / 7.5 mm):
+    # their coordinates tell YADE's order of summing |n|^2 from others
+    "d8.924_de0.36": (4.462e-3, 0.18e-3, 1.0),
+    "d10.088_de0.36": (5.044e-3, 0.18e-3, 1.0),
 }
 out = {}
 for name, (R, r, g) in CASES.items():
