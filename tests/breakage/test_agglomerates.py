@@ -46,15 +46,17 @@ def test_coarsest_ball_size_gives_24_balls():
     assert build_agglomerate_yade(7.76e-3, 1.90e-3).n_balls == 24
 
 
-@pytest.mark.parametrize("name, d, d_e", [("d7.76_de0.36", 7.76e-3, 0.36e-3),
-                                          ("d7.76_de0.75", 7.76e-3, 0.75e-3),
-                                          ("d7.50_de0.36", 7.50e-3, 0.36e-3),
-                                          # the size_flaws study's 8.625 and 9.75 mm particles: YADE sums
-                                          # |n|² as x² + (y² + z²); (x² + y²) + z² misses 12 and 34 bonds
-                                          ("d8.924_de0.36", 8.924e-3, 0.36e-3),
-                                          ("d10.088_de0.36", 10.088e-3, 0.36e-3)])
-def test_yade_builder_matches_yade_bond_for_bond(name, d, d_e):
-    agg = build_agglomerate_yade(d, d_e)
+# every carving YADE made (data/make_yade_reference.py), named d<carving mm>_de<ball mm>; the
+# 8.924 and 10.088 mm ones (the size_flaws study's 8.625 and 9.75 mm particles) tell YADE's
+# order of summing |n|², x² + (y² + z²), from (x² + y²) + z², which misses 12 and 34 bonds
+YADE_CASES = sorted({k.rsplit("_", 1)[0] for k in YADE.files})
+
+
+@pytest.mark.parametrize("name", YADE_CASES)
+def test_yade_builder_matches_yade_bond_for_bond(name):
+    d_mm, de_mm = name[1:].split("_de")
+    # parsed from text as the literals 7.76e-3 etc.: the network depends on their last bit
+    agg = build_agglomerate_yade(float(d_mm + "e-3"), float(de_mm + "e-3"))
     np.testing.assert_array_equal(agg.positions, YADE[name + "_positions"])
     np.testing.assert_array_equal(agg.bonds, YADE[name + "_bonds"].astype(np.int64))
 

@@ -7,8 +7,6 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from rockfill.breakage.agglomerates import build_agglomerate_yade
-
 pytestmark = [pytest.mark.yade, pytest.mark.slow,
               pytest.mark.skipif(shutil.which("yade") is None, reason="YADE not installed")]
 
@@ -16,12 +14,12 @@ SCRIPT = Path(__file__).parent / "data" / "make_yade_reference.py"
 
 
 def test_live_yade_bonds_equal(tmp_path):
+    # today's YADE makes the stored reference, array for array; test_agglomerates.py checks
+    # rockfill's builder against that reference, case by case
     subprocess.run(["yade", "-n", "-x", str(SCRIPT)], cwd=tmp_path, check=True,
                    capture_output=True, timeout=600)
     ref = np.load(tmp_path / "yade_agglomerates.npz")
-    for name, d, d_e in (("d7.76_de0.36", 7.76e-3, 0.36e-3), ("d7.76_de0.75", 7.76e-3, 0.75e-3),
-                         ("d7.50_de0.36", 7.50e-3, 0.36e-3), ("d8.924_de0.36", 8.924e-3, 0.36e-3),
-                         ("d10.088_de0.36", 10.088e-3, 0.36e-3)):
-        agg = build_agglomerate_yade(d, d_e)
-        np.testing.assert_array_equal(agg.positions, ref[name + "_positions"])
-        np.testing.assert_array_equal(agg.bonds, ref[name + "_bonds"].astype(np.int64))
+    stored = np.load(SCRIPT.parent / "yade_agglomerates.npz")
+    assert sorted(ref.files) == sorted(stored.files)
+    for key in ref.files:
+        np.testing.assert_array_equal(ref[key], stored[key])
