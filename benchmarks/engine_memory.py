@@ -24,7 +24,7 @@ import time
 
 
 def _rss_mb():
-    """Current resident size [MB] (Linux /proc; falls back to the peak)."""
+    """Current resident size [MB] (Linux /proc; elsewhere the peak so far)."""
     try:
         with open("/proc/self/statm") as f:
             return int(f.read().split()[1]) * os.sysconf("SC_PAGE_SIZE") / 2 ** 20
@@ -48,7 +48,7 @@ def measure(law, n, steps, threads):
     peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024  # kB on Linux
     contacts = int(s.pairs.real.sum()) + int(s.wall_pairs.real.sum())
     return dict(law=law, spheres=s.particles.n, contacts=contacts, candidates=int(s.pairs.m),
-                base_mb=base, peak_mb=peak, now_mb=_rss_mb(), seconds=wall, steps=steps)
+                base_mb=base, peak_mb=peak, seconds=wall)
 
 
 def main(argv=None):
