@@ -76,6 +76,24 @@ def test_bad_option_value_is_an_error_not_a_traceback(tmp_path, capsys):
     assert rc == 2 and "Weibull modulus must be positive" in capsys.readouterr().err
 
 
+@pytest.mark.parametrize("argv, message", [
+    (["nosuch"], "No such command 'nosuch'"),
+    (["crush", "run"], "Missing argument"),
+    (["lab", "crushing", str(EX / "crushing_synthetic.csv"), "--bogus"], "No such option: --bogus"),
+    (["lab", "compression", str(EX / "compression_synthetic.csv"), "--m", "abc"], "Invalid value for '--m'"),
+])
+def test_usage_errors_end_in_a_usage_line_and_exit_2(argv, message, capsys):
+    # typer >= 0.2x raises its own copy of click's exceptions: both kinds must be caught
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert message in err and "Traceback" not in err
+
+
+def test_help_exits_0(capsys):
+    assert main(["--help"]) == 0
+    assert "Usage: rockfill" in capsys.readouterr().out
+
+
 def test_example_writes_an_html_report(tmp_path):
     assert main(["example", "--out", str(tmp_path), "--quiet"]) == 0
     html = (tmp_path / "index.html").read_text()

@@ -10,10 +10,24 @@ from __future__ import annotations
 
 import sys
 
-import click
 import typer
 
 from rockfill.errors import InputError, SimulationError
+
+# typer >= 0.2x vendors its own copy of click (typer._click), raises that copy's exceptions and
+# no longer depends on click; older typer raises click's. Catch both kinds, or a mistyped
+# command ends in a traceback instead of click's one-line usage error.
+_ABORT: tuple = (typer.Abort,)
+_EXIT: tuple = (typer.Exit,)
+_USAGE: tuple = (typer.TyperException,) if hasattr(typer, "TyperException") else ()
+try:
+    import click
+except ImportError:  # typer without click, and nothing else brought it in
+    pass
+else:
+    _ABORT += (click.exceptions.Abort,)
+    _EXIT += (click.exceptions.Exit,)
+    _USAGE += (click.exceptions.ClickException,)
 
 app = typer.Typer(
     name="rockfill",
@@ -44,13 +58,16 @@ def main(argv: list[str] | None = None) -> int:
     except SimulationError as exc:
         print(f"rockfill: simulation stopped: {exc}", file=sys.stderr)
         return 3
-    except click.exceptions.Abort:
+    except _ABORT:
         print("rockfill: aborted", file=sys.stderr)
         return 130
-    except click.exceptions.ClickException as exc:
-        exc.show()
-        return exc.exit_code
-    except click.exceptions.Exit as exc:
+    except _USAGE as exc:
+        if hasattr(exc, "show"):
+            exc.show()
+        else:
+            print(f"rockfill: error: {exc}", file=sys.stderr)
+        return int(getattr(exc, "exit_code", 2))
+    except _EXIT as exc:
         return exc.exit_code
     return rv if isinstance(rv, int) else 0
 
