@@ -1,4 +1,4 @@
-"""``rockfill oedometer run CONFIG.toml`` and ``rockfill oedometer study sizes|params|criteria``."""
+"""``rockfill oedometer run CONFIG.toml``, ``rockfill oedometer study sizes|params|criteria``, ``… studies``."""
 
 from __future__ import annotations
 
@@ -55,22 +55,45 @@ def run(config: Annotated[Path, typer.Argument(help="TOML config (sections sampl
     return 0
 
 
+#: the studies of ``rockfill oedometer study``: name -> function of rockfill.experiments.oedometer_studies
+STUDIES = {"sizes": "size_study", "params": "parametric_study", "criteria": "criteria_study"}
+
+
+@app.command("studies")
+def studies() -> int:
+    """List the studies of ``rockfill oedometer study``."""
+    from rockfill.experiments import oedometer_studies as S
+
+    for name, fn in STUDIES.items():
+        typer.echo(f"{name:9s} {(getattr(S, fn).__doc__ or '').strip().splitlines()[0]}")
+    return 0
+
+
 @app.command("study")
-def study(which: Annotated[str, typer.Argument(help="sizes | params | criteria")],
-          out: Annotated[Path, typer.Option(help="output folder")] = Path("oedometer_study"),
+def study(which: Annotated[str, typer.Argument(help="sizes | params | criteria (rockfill oedometer studies)")],
+          out: Annotated[Path, typer.Option(help="output folder; a study run again on it reads back the "
+                                                 "finished runs and carries on the interrupted ones")]
+          = Path("oedometer_study"),
           config: Annotated[Path | None, typer.Option(help="base TOML config")] = None,
-          quick: Annotated[bool, typer.Option(help="quick variants (fewer balls, lower final stress)")] = False
+          quick: Annotated[bool, typer.Option(help="quick variants (fewer balls, lower final stress)")] = False,
+          workers: Annotated[int, typer.Option(help="runs side by side, one per local process (one thread "
+                                                    "each; the same runs as in series)")] = 1,
+          set_: Annotated[list[str] | None, typer.Option(
+              "--set", help="override a field of the base config, section.field=value (repeatable)")] = None,
           ) -> int:
     """Run a study: sizes (Fig. V.16), params (Table V.4), criteria (Figs. V.17–V.21)."""
-    from rockfill.config import load_config
+    from rockfill.config import load_config, parse_overrides, with_overrides
     from rockfill.errors import InputError
     from rockfill.experiments import oedometer_studies as S
     from rockfill.experiments.oedometer import OedometerConfig
 
-    fns = {"sizes": S.size_study, "params": S.parametric_study, "criteria": S.criteria_study}
-    if which not in fns:
-        raise InputError("unknown study", field="which", value=which, allowed="sizes, params, criteria")
-    base = load_config(OedometerConfig, config) if config else None
-    fns[which](base, out_dir=out, quick=quick, progress=_progress())
+    if which not in STUDIES:
+        raise InputError("unknown study", field="which", value=which, allowed=", ".join(STUDIES))
+    if workers < 1:
+        raise InputError("must be at least 1", field="--workers", value=workers)
+    base = load_config(OedometerConfig, config) if config else OedometerConfig()
+    if set_:
+        base = with_overrides(base, parse_overrides(set_))
+    getattr(S, STUDIES[which])(base, out_dir=out, quick=quick, progress=_progress(), workers=workers)
     typer.echo(str(out / "curves.csv"))
     return 0

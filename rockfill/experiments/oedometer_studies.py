@@ -59,19 +59,69 @@ def run_variant(config: dict, folder: str, deposit: str) -> dict:
 
     The task of a parallel :func:`run_study` (top level and JSON-able, for Dask workers);
     the checkpoint goes to ``folder/checkpoint``, the deposited sample to the shared
-    ``deposit`` cache.
+    ``deposit`` cache. A finished or interrupted run in ``folder`` is reused or carried on
+    (:func:`run_in_folder`).
     """
     cfg = OedometerConfig.model_validate(config)
-    res = OedometerTest(cfg).run(checkpoint=Path(folder) / "checkpoint", deposit_cache=Path(deposit))
+    res, how = run_in_folder(cfg, Path(folder), Path(deposit))
+    return {"folder": str(folder), "n_particles": int(res.curve["n_particles"].iloc[-1]), "how": how}
+
+
+#: config fields a run carried on from its checkpoint may change (see OedometerTest.run)
+_CARRY_ON = ("output", "loading.final_stress", "loading.max_particles")
+
+
+def run_in_folder(cfg: OedometerConfig, folder: Path, deposit: Path | None = None,
+                  progress=None) -> tuple[OedometerResult, str]:
+    """Run ``cfg`` in ``folder`` (tables, ``checkpoint/``), or reuse what a study left there.
+
+    Returns ``(result, how)``, ``how`` one of ``"reused"`` (the folder holds the finished run
+    of this config, read back), ``"resumed"`` (a checkpoint of this config, or of it with
+    another final stress or particle cap: carried on from there, the same run as an
+    uninterrupted one) or ``"ran"``. A folder that holds a run of another config is an
+    :class:`~rockfill.errors.InputError` naming the first field that differs: results are
+    never overwritten silently.
+    """
+    import json
+
+    from rockfill.config import config_changes
+    from rockfill.experiments.oedometer import read_result
+
+    folder = Path(folder)
+    ck = folder / "checkpoint"
+    summary = folder / "summary.json"
+    if summary.exists():
+        saved = json.loads(summary.read_text())["config"]
+        if not config_changes(saved, cfg, ignore=("output",)):
+            return read_result(folder), "reused"
+    resume = False
+    if (ck / "state.json").exists():
+        saved = json.loads((ck / "state.json").read_text())["config"]
+        changed = config_changes(saved, cfg, ignore=_CARRY_ON)
+        if changed:
+            raise InputError(f"holds a run of another config (differs in {', '.join(changed)}); delete the "
+                             "folder or choose another output folder", source=str(folder), field=changed[0])
+        resume = True
+    elif summary.exists():
+        saved = json.loads(summary.read_text())["config"]
+        changed = config_changes(saved, cfg, ignore=("output",))
+        raise InputError(f"holds a finished run of another config (differs in {', '.join(changed)}) and no "
+                         "checkpoint; delete the folder or choose another output folder", source=str(folder),
+                         field=changed[0])
+    res = OedometerTest(cfg).run(checkpoint=ck, resume=resume, progress=progress, deposit_cache=deposit)
     res.write(folder)
-    return {"folder": str(folder), "n_particles": int(res.curve["n_particles"].iloc[-1])}
+    return res, "resumed" if resume else "ran"
 
 
 def run_study(variants: dict, base: OedometerConfig | None = None, *, out_dir="oedometer_study", quick=False,
               progress=None, workers: int = 1) -> dict[str, OedometerResult]:
     """Run named variants ``{name: overrides}`` of ``base``; write each run's tables and a joint curve table.
 
-    ``workers`` > 1 runs the variants side by side, one per local process (one thread each,
+    Each variant runs in ``out_dir/<name>`` through :func:`run_in_folder`: a study run again
+    on the same folder reads back the variants that finished, carries on the ones that were
+    interrupted from their last checkpoint (written after every load level) and runs the
+    rest, so a killed study loses at most one level per run. ``workers`` > 1 runs the
+    variants side by side, one per local process (one thread each,
     :func:`rockfill.sweep.ensemble.run_ensemble`), and reads them back from their folders
     (the per-breakage event log is then not kept: :func:`read_result`); ``progress`` is only
     called by serial runs. Each run's results do not depend on ``workers``.
@@ -92,10 +142,7 @@ def run_study(variants: dict, base: OedometerConfig | None = None, *, out_dir="o
             continue
         cfg = _variant(base, name, over, quick, out)
         # variants that differ only in breakage or load steps share one deposited sample
-        res = OedometerTest(cfg).run(checkpoint=out / name / "checkpoint", progress=progress,
-                                     deposit_cache=out / "deposit")
-        res.write(out / name)
-        results[name] = res
+        results[name], _ = run_in_folder(cfg, out / name, out / "deposit", progress=progress)
     curves = pd.concat([r.curve.assign(run=k) for k, r in results.items()], ignore_index=True)
     from rockfill.report.output import write_csv
 

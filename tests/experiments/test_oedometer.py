@@ -102,6 +102,27 @@ def test_a_finished_run_carried_on_to_a_higher_stress_is_the_straight_run(straig
         OedometerTest(other).run(checkpoint=tmp_path / "ck", resume=True)
 
 
+def test_a_study_folder_is_carried_on_then_reused_and_never_overwritten(straight, deposit, tmp_path):
+    # a study killed after one level: run again on its folder, it carries the run on from the
+    # checkpoint (the straight run, exactly), then reads it back; another config is refused
+    from rockfill.experiments.oedometer_studies import run_in_folder
+
+    res, _ = straight
+    folder = tmp_path / "a"
+    OedometerTest(tiny()).run(checkpoint=folder / "checkpoint", deposit_cache=deposit, max_levels=1)
+    assert not (folder / "summary.json").exists()
+    cols = ["sigma_v", "e", "n_particles", "broken_total", "height", "steps"]
+    carried, how = run_in_folder(tiny(), folder, deposit)
+    assert how == "resumed" and np.array_equal(carried.curve[cols].to_numpy(), res.curve[cols].to_numpy())
+    again, how = run_in_folder(tiny(), folder, deposit)
+    assert how == "reused" and np.array_equal(again.diameters, res.diameters)
+    # the tables are written with 6 significant digits
+    assert np.allclose(again.curve[cols].to_numpy(), res.curve[cols].to_numpy(), rtol=1e-5, atol=0)
+    with pytest.raises(InputError, match="breakage.q_s") as e:
+        run_in_folder(tiny(q_s=9e6), folder, deposit)
+    assert str(folder) in str(e.value) and "\n" not in str(e.value)
+
+
 def test_cached_deposition_is_the_same_sample(straight, deposit):
     res, _ = straight
     assert len(list(deposit.glob("deposit_*.npz"))) == 1
