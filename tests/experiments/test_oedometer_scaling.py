@@ -1,4 +1,4 @@
-"""Density scaling leaves the oedometer's NCL unchanged (issue 5): a slow check on 80 balls.
+"""Density scaling leaves the oedometer's NCL unchanged (issue 5): a slow check on 80 balls to 8 MPa.
 
 The full comparison (200 balls to 8 MPa, NCL and gradation) is
 ``validation/oedometer_density_scaling.py``.
@@ -14,8 +14,9 @@ from rockfill.config import with_overrides
 
 @pytest.mark.slow
 def test_scaled_and_unscaled_runs_give_the_same_ncl(tmp_path):
+    # to 8 MPa, not QUICK's 4: this sample crushes only 6 particles by 4 MPa (69-86 by 8)
     base = with_overrides(OedometerConfig(), QUICK | {"sample.container_diameter": 25e-3 * (80 / 600) ** (1 / 3),
-                                                      "output.vtk_every": 0})
+                                                      "output.vtk_every": 0, "loading.final_stress": 8e6})
     runs = {}
     for scaling in (True, False):
         cfg = with_overrides(base, {"breakage.density_scaling": scaling})
