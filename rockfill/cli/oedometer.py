@@ -94,6 +94,10 @@ def study(which: Annotated[str, typer.Argument(help="sizes | params | criteria (
     base = load_config(OedometerConfig, config) if config else OedometerConfig()
     if set_:
         base = with_overrides(base, parse_overrides(set_))
-    getattr(S, STUDIES[which])(base, out_dir=out, quick=quick, progress=_progress(), workers=workers)
+    from rich.console import Console
+
+    con = Console(stderr=True)
+    getattr(S, STUDIES[which])(base, out_dir=out, quick=quick, progress=_progress(), workers=workers,
+                               log=lambda text: con.print(f"[bold]{text}[/bold]"))
     typer.echo(str(out / "curves.csv"))
     return 0

@@ -72,7 +72,7 @@ _CARRY_ON = ("output", "loading.final_stress", "loading.max_particles")
 
 
 def run_in_folder(cfg: OedometerConfig, folder: Path, deposit: Path | None = None,
-                  progress=None) -> tuple[OedometerResult, str]:
+                  progress=None, log=None) -> tuple[OedometerResult, str]:
     """Run ``cfg`` in ``folder`` (tables, ``checkpoint/``), or reuse what a study left there.
 
     Returns ``(result, how)``, ``how`` one of ``"reused"`` (the folder holds the finished run
@@ -80,7 +80,7 @@ def run_in_folder(cfg: OedometerConfig, folder: Path, deposit: Path | None = Non
     another final stress or particle cap: carried on from there, the same run as an
     uninterrupted one) or ``"ran"``. A folder that holds a run of another config is an
     :class:`~rockfill.errors.InputError` naming the first field that differs: results are
-    never overwritten silently.
+    never overwritten silently. ``log(text)``, if given, is told which of the three it does.
     """
     import json
 
@@ -93,6 +93,8 @@ def run_in_folder(cfg: OedometerConfig, folder: Path, deposit: Path | None = Non
     if summary.exists():
         saved = json.loads(summary.read_text())["config"]
         if not config_changes(saved, cfg, ignore=("output",)):
+            if log:
+                log(f"{folder}: finished run read back")
             return read_result(folder), "reused"
     resume = False
     if (ck / "state.json").exists():
@@ -102,19 +104,24 @@ def run_in_folder(cfg: OedometerConfig, folder: Path, deposit: Path | None = Non
             raise InputError(f"holds a run of another config (differs in {', '.join(changed)}); delete the "
                              "folder or choose another output folder", source=str(folder), field=changed[0])
         resume = True
+        if log:
+            last = len(json.loads((ck / "state.json").read_text())["rows"]["curve"]) - 1
+            log(f"{folder}: carried on from its checkpoint after level {last}")
     elif summary.exists():
         saved = json.loads(summary.read_text())["config"]
         changed = config_changes(saved, cfg, ignore=("output",))
         raise InputError(f"holds a finished run of another config (differs in {', '.join(changed)}) and no "
                          "checkpoint; delete the folder or choose another output folder", source=str(folder),
                          field=changed[0])
+    if log and not resume:
+        log(f"{folder}: running")
     res = OedometerTest(cfg).run(checkpoint=ck, resume=resume, progress=progress, deposit_cache=deposit)
     res.write(folder)
     return res, "resumed" if resume else "ran"
 
 
 def run_study(variants: dict, base: OedometerConfig | None = None, *, out_dir="oedometer_study", quick=False,
-              progress=None, workers: int = 1) -> dict[str, OedometerResult]:
+              progress=None, workers: int = 1, log=None) -> dict[str, OedometerResult]:
     """Run named variants ``{name: overrides}`` of ``base``; write each run's tables and a joint curve table.
 
     Each variant runs in ``out_dir/<name>`` through :func:`run_in_folder`: a study run again
@@ -124,7 +131,8 @@ def run_study(variants: dict, base: OedometerConfig | None = None, *, out_dir="o
     variants side by side, one per local process (one thread each,
     :func:`rockfill.sweep.ensemble.run_ensemble`), and reads them back from their folders
     (the per-breakage event log is then not kept: :func:`read_result`); ``progress`` is only
-    called by serial runs. Each run's results do not depend on ``workers``.
+    called by serial runs, ``log(text)`` too (what :func:`run_in_folder` does with each
+    variant). Each run's results do not depend on ``workers``.
     """
     base = OedometerConfig() if base is None else base
     out = Path(out_dir)
@@ -135,14 +143,19 @@ def run_study(variants: dict, base: OedometerConfig | None = None, *, out_dir="o
 
         rows = [dict(key=name, config=_variant(base, name, over, quick, out).model_dump(mode="json"),
                      folder=str(out / name), deposit=str(out / "deposit")) for name, over in variants.items()]
-        run_ensemble(run_variant, rows, n_workers=min(workers, len(rows)), description=f"oedometer runs ({out})")
+        done = run_ensemble(run_variant, rows, n_workers=min(workers, len(rows)),
+                            description=f"oedometer runs ({out})")
+        if log:
+            names = {"reused": "finished run read back", "resumed": "carried on from its checkpoint", "ran": "ran"}
+            for key, how in zip(done["key"], done["how"]):
+                log(f"{out / key}: {names.get(how, how)}")
         results = {name: read_result(out / name) for name in variants}
     for name, over in variants.items():
         if name in results:
             continue
         cfg = _variant(base, name, over, quick, out)
         # variants that differ only in breakage or load steps share one deposited sample
-        results[name], _ = run_in_folder(cfg, out / name, out / "deposit", progress=progress)
+        results[name], _ = run_in_folder(cfg, out / name, out / "deposit", progress=progress, log=log)
     curves = pd.concat([r.curve.assign(run=k) for k, r in results.items()], ignore_index=True)
     from rockfill.report.output import write_csv
 

@@ -112,10 +112,12 @@ def test_a_study_folder_is_carried_on_then_reused_and_never_overwritten(straight
     OedometerTest(tiny()).run(checkpoint=folder / "checkpoint", deposit_cache=deposit, max_levels=1)
     assert not (folder / "summary.json").exists()
     cols = ["sigma_v", "e", "n_particles", "broken_total", "height", "steps"]
-    carried, how = run_in_folder(tiny(), folder, deposit)
+    said = []
+    carried, how = run_in_folder(tiny(), folder, deposit, log=said.append)
     assert how == "resumed" and np.array_equal(carried.curve[cols].to_numpy(), res.curve[cols].to_numpy())
-    again, how = run_in_folder(tiny(), folder, deposit)
+    again, how = run_in_folder(tiny(), folder, deposit, log=said.append)
     assert how == "reused" and np.array_equal(again.diameters, res.diameters)
+    assert said == [f"{folder}: carried on from its checkpoint after level 1", f"{folder}: finished run read back"]
     # the tables are written with 6 significant digits
     assert np.allclose(again.curve[cols].to_numpy(), res.curve[cols].to_numpy(), rtol=1e-5, atol=0)
     with pytest.raises(InputError, match="breakage.q_s") as e:
