@@ -19,6 +19,12 @@ from rockfill.atomic import atomic_write, atomic_write_text
 
 def to_jsonable(obj):
     """Turn dataclasses, numpy scalars/arrays, DataFrames and NaN into plain JSON values."""
+    # plain values first: an oedometer checkpoint converts ~35k of them after every level
+    t = type(obj)
+    if t is float:
+        return obj if math.isfinite(obj) else None
+    if t is int or t is str or t is bool or obj is None:
+        return obj
     if dataclasses.is_dataclass(obj) and not isinstance(obj, type):
         return {f.name: to_jsonable(getattr(obj, f.name)) for f in dataclasses.fields(obj)
                 if not f.name.startswith("_")}
