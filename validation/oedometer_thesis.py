@@ -13,7 +13,9 @@
 Runs are named ``dn2.5mm``, ``dn2.5mm_nobreak``, ``dn5mm``, ``dn5mm_nobreak``, ``dn10mm``,
 ``dn10mm_nobreak`` and, with --criteria, ``q_cn``, ``q_oct``, ``sigma_fm``, ``sigma1``, ``p``;
 ``--reuse NAME=DIR`` takes run NAME from the finished run in DIR instead of running it (its
-own config, whatever it was: the script prints it); the others are run.
+own config, whatever it was: the script prints it); the others are run. A run that already
+finished under --out with the same config is read back, and one that was killed is carried on
+from its checkpoint (``oedometer_studies.run_in_folder``); delete its folder to run it afresh.
 
 Checks (thesis numbers): NCL yield at σ_y/σ_0 in 0.1–0.3 (σ_0 = characteristic stress of
 Table V.2; yield at the maximum curvature of e against log σ_v, the plot of Fig. V.17b and of
