@@ -100,3 +100,15 @@ def test_example_writes_an_html_report(tmp_path):
     for name in ("crushing", "gradation", "breakage", "scaling", "density", "triaxial", "compression"):
         assert f"<h2>{name}</h2>" in html
     assert (tmp_path / "crushing" / "crushing_weibull.svg").exists()
+
+
+def test_ctrl_c_is_exit_130_with_one_line(monkeypatch, capsys, tmp_path):
+    import rockfill.report.lab_reports as lab_reports
+
+    def interrupted(*a, **k):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(lab_reports, "crushing_report", interrupted)
+    assert main(["lab", "crushing", str(EX / "crushing_synthetic.csv"), "-o", str(tmp_path), "--quiet"]) == 130
+    err = capsys.readouterr().err
+    assert "rockfill: interrupted" in err and "Traceback" not in err

@@ -29,6 +29,9 @@ else:
     _EXIT += (click.exceptions.Exit,)
     _USAGE += (click.exceptions.ClickException,)
 
+_INTERRUPTED = ("rockfill: interrupted; a run's last checkpoint is kept (`run ... --resume` carries it on, "
+                "a study run again goes on where it stopped)")
+
 app = typer.Typer(
     name="rockfill",
     help="Crushing and particle-size effects of rockfill: laboratory analysis and DEM simulation.",
@@ -59,7 +62,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"rockfill: simulation stopped: {exc}", file=sys.stderr)
         return 3
     except _ABORT:
-        print("rockfill: aborted", file=sys.stderr)
+        print(_INTERRUPTED, file=sys.stderr)
         return 130
     except _USAGE as exc:
         if hasattr(exc, "show"):
@@ -69,6 +72,9 @@ def main(argv: list[str] | None = None) -> int:
         return int(getattr(exc, "exit_code", 2))
     except _EXIT as exc:
         return exc.exit_code
+    if rv == 130:
+        # typer >= 0.2x turns Ctrl-C into a silent exit status 130 (older typer into Abort)
+        print(_INTERRUPTED, file=sys.stderr)
     return rv if isinstance(rv, int) else 0
 
 
