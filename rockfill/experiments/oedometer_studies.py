@@ -67,8 +67,8 @@ def run_variant(config: dict, folder: str, deposit: str) -> dict:
     return {"folder": str(folder), "n_particles": int(res.curve["n_particles"].iloc[-1]), "how": how}
 
 
-#: config fields a run carried on from its checkpoint may change (see OedometerTest.run)
-_CARRY_ON = ("output", "loading.final_stress", "loading.max_particles")
+#: what :func:`run_in_folder` tells ``log`` for each of its outcomes
+_SAID = {"reused": "finished run read back", "resumed": "carried on from its checkpoint", "ran": "ran"}
 
 
 def run_in_folder(cfg: OedometerConfig, folder: Path, deposit: Path | None = None,
@@ -76,11 +76,11 @@ def run_in_folder(cfg: OedometerConfig, folder: Path, deposit: Path | None = Non
     """Run ``cfg`` in ``folder`` (tables, ``checkpoint/``), or reuse what a study left there.
 
     Returns ``(result, how)``, ``how`` one of ``"reused"`` (the folder holds the finished run
-    of this config, read back), ``"resumed"`` (a checkpoint of this config, or of it with
-    another final stress or particle cap: carried on from there, the same run as an
-    uninterrupted one) or ``"ran"``. A folder that holds a run of another config is an
-    :class:`~rockfill.errors.InputError` naming the first field that differs: results are
-    never overwritten silently. ``log(text)``, if given, is told which of the three it does.
+    of this config, read back), ``"resumed"`` (a checkpoint: carried on from there by
+    :meth:`OedometerTest.run`, which accepts one of this config or of it with another final
+    stress or particle cap and refuses any other, naming the field) or ``"ran"``. A finished
+    run of another config without a checkpoint is refused too: results are never overwritten
+    silently. ``log(text)``, if given, is told which of the three it does.
     """
     import json
 
@@ -90,30 +90,23 @@ def run_in_folder(cfg: OedometerConfig, folder: Path, deposit: Path | None = Non
     folder = Path(folder)
     ck = folder / "checkpoint"
     summary = folder / "summary.json"
+    changed = []
     if summary.exists():
-        saved = json.loads(summary.read_text())["config"]
-        if not config_changes(saved, cfg, ignore=("output",)):
+        changed = config_changes(json.loads(summary.read_text())["config"], cfg, ignore=("output",))
+        if not changed:
             if log:
-                log(f"{folder}: finished run read back")
+                log(f"{folder}: {_SAID['reused']}")
             return read_result(folder), "reused"
-    resume = False
-    if (ck / "state.json").exists():
-        saved = json.loads((ck / "state.json").read_text())["config"]
-        changed = config_changes(saved, cfg, ignore=_CARRY_ON)
-        if changed:
-            raise InputError(f"holds a run of another config (differs in {', '.join(changed)}); delete the "
-                             "folder or choose another output folder", source=str(folder), field=changed[0])
-        resume = True
+    resume = (ck / "state.json").exists()
+    if resume:
         if log:
             last = len(json.loads((ck / "state.json").read_text())["rows"]["curve"]) - 1
-            log(f"{folder}: carried on from its checkpoint after level {last}")
-    elif summary.exists():
-        saved = json.loads(summary.read_text())["config"]
-        changed = config_changes(saved, cfg, ignore=("output",))
+            log(f"{folder}: {_SAID['resumed']} after level {last}")
+    elif changed:
         raise InputError(f"holds a finished run of another config (differs in {', '.join(changed)}) and no "
                          "checkpoint; delete the folder or choose another output folder", source=str(folder),
                          field=changed[0])
-    if log and not resume:
+    elif log:
         log(f"{folder}: running")
     res = OedometerTest(cfg).run(checkpoint=ck, resume=resume, progress=progress, deposit_cache=deposit)
     res.write(folder)
@@ -146,9 +139,8 @@ def run_study(variants: dict, base: OedometerConfig | None = None, *, out_dir="o
         done = run_ensemble(run_variant, rows, n_workers=min(workers, len(rows)),
                             description=f"oedometer runs ({out})")
         if log:
-            names = {"reused": "finished run read back", "resumed": "carried on from its checkpoint", "ran": "ran"}
             for key, how in zip(done["key"], done["how"]):
-                log(f"{out / key}: {names.get(how, how)}")
+                log(f"{out / key}: {_SAID[how]}")
         results = {name: read_result(out / name) for name in variants}
     for name, over in variants.items():
         if name in results:

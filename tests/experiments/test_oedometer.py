@@ -123,6 +123,9 @@ def test_a_study_folder_is_carried_on_then_reused_and_never_overwritten(straight
     with pytest.raises(InputError, match="breakage.q_s") as e:
         run_in_folder(tiny(q_s=9e6), folder, deposit)
     assert str(folder) in str(e.value) and "\n" not in str(e.value)
+    shutil.rmtree(folder / "checkpoint")  # a finished run of another config, nothing to carry on
+    with pytest.raises(InputError, match="breakage.q_s.*no checkpoint"):
+        run_in_folder(tiny(q_s=9e6), folder, deposit)
 
 
 def test_cached_deposition_is_the_same_sample(straight, deposit):
