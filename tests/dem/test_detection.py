@@ -64,3 +64,23 @@ def test_far_away_sphere_does_not_overflow_cell_keys():
     rad = np.full(3, 0.001)
     i, j = find_pairs(pos, rad, 1e-4, 2.1e-3)
     assert list(zip(i.tolist(), j.tolist())) == [(0, 1)]
+
+
+def test_cells_with_more_pairs_than_room_and_sparse_grids_give_all_pairs(monkeypatch):
+    # the cell pass writes each group's pairs into a stretch sized from its pair tests and
+    # runs again where a group found more; no room at all forces that second run everywhere
+    import rockfill.dem.kernels.detect as detect
+
+    pos, rad = polydisperse(20, 800, 60.0, seed=7)
+    skin = 0.3 * rad.min()
+    expect = brute_pairs(pos, rad, skin)
+    h = choose_cell_size(pos, rad, skin)
+    ref = find_pairs(pos, rad, skin, h)
+    monkeypatch.setattr(detect, "_ROOM", 0.0)
+    tight = find_pairs(pos, rad, skin, h)
+    assert set(zip(tight[0].tolist(), tight[1].tolist())) == expect
+    assert np.array_equal(tight[0], ref[0]) and np.array_equal(tight[1], ref[1])
+    # a grid with far more cells than registrations is sorted by argsort, not by counting
+    far = np.vstack([pos, [[50.0, 50.0, 50.0]]])
+    i, j = find_pairs(far, np.append(rad, rad[0]), skin, h)
+    assert np.array_equal(i, ref[0]) and np.array_equal(j, ref[1])

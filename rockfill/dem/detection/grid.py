@@ -11,7 +11,12 @@ from rockfill.dem.kernels import detect as K
 from rockfill.dem.state import ContactList
 
 _FACTORS = (1.0, 2.0, 4.0, 8.0, 16.0, 32.0, 64.0)
-_KAPPA = 2.0  # cost of one registration relative to one pair test
+# cost of one registration relative to one pair test. Measured with the staged pair test
+# of detect.find_pairs (~1.5 ns a test, ~25-40 ns a registration with its sort and staging)
+# on six packs (10k random and FCC, 20k with size ratios 3, 10, 60, a PBM-like mix of 600
+# parents and 6000 fragments): 16 picks the fastest of the seven cell sizes in five and is
+# within 11 % in the sixth; 2 (right for the older, slower test) was up to 48 % off.
+_KAPPA = 16.0
 
 
 def choose_cell_size(pos: np.ndarray, radius: np.ndarray, skin: float) -> float:

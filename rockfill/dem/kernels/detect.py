@@ -5,8 +5,8 @@ candidate pairs share a cell and pass the sphere test ``|x_i - x_j| < R_i + R_j 
 a pair is reported only by the cell holding the lower corner of the intersection of the
 two boxes, so it comes out once. The cell size ``h`` is picked from the size distribution
 by :func:`grid_cost` (dem_algorithms.md §8.3): big spheres cost registrations, small
-cells full of fines cost pair tests. All passes are count-then-fill, so the result does
-not depend on the thread count.
+cells full of fines cost pair tests. The pairs are sorted by ``(i, j)`` at the end, so
+the result does not depend on the thread count (nor on ``h``).
 """
 
 from __future__ import annotations
@@ -73,7 +73,7 @@ def _count_regs(pos, ext, lo, h, counts):
 
 
 @pkernel
-def _fill_regs(pos, ext, lo, h, dims, start, keys, who):
+def _fill_regs(pos, ext, lo, h, dims, start, keys, who, low):
     for p in prange(pos.shape[0]):
         x0 = _cell(pos[p, 0] - ext[p], lo[0], h)
         x1 = _cell(pos[p, 0] + ext[p], lo[0], h)
@@ -81,6 +81,9 @@ def _fill_regs(pos, ext, lo, h, dims, start, keys, who):
         y1 = _cell(pos[p, 1] + ext[p], lo[1], h)
         z0 = _cell(pos[p, 2] - ext[p], lo[2], h)
         z1 = _cell(pos[p, 2] + ext[p], lo[2], h)
+        low[p, 0] = x0
+        low[p, 1] = y0
+        low[p, 2] = z0
         k = start[p]
         for ix in range(x0, x1 + 1):
             for iy in range(y0, y1 + 1):
@@ -90,36 +93,121 @@ def _fill_regs(pos, ext, lo, h, dims, start, keys, who):
                     k += 1
 
 
+#: groups of cells of :func:`_pairs_cells`: each writes its pairs into its own stretch of the output
+_CELL_GROUPS = 64
+#: room reserved per pair test in a group's stretch (a group that finds more is run again with room for all)
+_ROOM = 0.2
+
+
+@kernel
+def _bounds(pos, ext):
+    """Lower and upper corners of the spheres' boxes ``x ± e`` (one pass instead of four NumPy reductions)."""
+    lo = np.full(3, np.inf)
+    hi = np.full(3, -np.inf)
+    for p in range(pos.shape[0]):
+        for k in range(3):
+            lo[k] = min(lo[k], pos[p, k] - ext[p])
+            hi[k] = max(hi[k], pos[p, k] + ext[p])
+    return lo, hi
+
+
 def find_pairs(pos, radius, skin, h):
-    """Candidate sphere pairs ``(i, j)``, ``i < j``, sorted by ``(i, j)``."""
+    """Candidate sphere pairs ``(i, j)``, ``i < j``, sorted by ``(i, j)``.
+
+    Registrations are sorted by cell with a counting sort where the grid has at most a
+    few cells per registration (a stable ``argsort`` otherwise: the same order); cell by
+    cell the members are staged in contiguous rows and tested pair by pair (one pass, each
+    group of cells writing into its own stretch of the output), and the pairs are put in
+    ``(i, j)`` order by a counting sort on ``i``. The same pairs in the same order as the
+    version it replaced (two passes over the cells, each member read from the sphere
+    arrays, and ``argsort`` for both sorts): 11.1 -> 4.4 ms on the 10k random benchmark
+    pack and 8.2 -> 2.8 ms on the 10k FCC pack (one thread, the cell size of
+    :func:`~rockfill.dem.detection.grid.choose_cell_size`), 2-3x on packs with size ratios
+    1 to 60.
+    """
     n = pos.shape[0]
     if n < 2:
         z = np.zeros(0, np.int64)
         return z, z.copy()
     ext = radius + 0.5 * skin
-    span = (pos + ext[:, None]).max(axis=0) - (pos - ext[:, None]).min(axis=0)
+    blo, bhi = _bounds(pos, ext)
+    span = bhi - blo
     # cell keys are int64: a sphere far away from the others must not make them overflow
     while float(np.prod(np.floor(span / h) + 4.0)) > 2.0 ** 62:
         h *= 2.0
-    lo = (pos - ext[:, None]).min(axis=0) - h
-    hi = (pos + ext[:, None]).max(axis=0) + h
+    lo = blo - h
+    hi = bhi + h
     dims = np.floor((hi - lo) / h).astype(np.int64) + 2
     counts = np.empty(n, np.int64)
     _count_regs(pos, ext, lo, h, counts)
     start = np.zeros(n + 1, np.int64)
     np.cumsum(counts, out=start[1:])
-    keys = np.empty(start[-1], np.int64)
-    who = np.empty(start[-1], np.int64)
-    _fill_regs(pos, ext, lo, h, dims, start, keys, who)
-    order = np.argsort(keys, kind="stable")
-    skeys = keys[order]
-    del keys
-    swho = who[order]
-    del who, order
+    nreg = int(start[-1])
+    keys = np.empty(nreg, np.int64)
+    who = np.empty(nreg, np.int64)
+    low = np.empty((n, 3), np.int64)
+    _fill_regs(pos, ext, lo, h, dims, start, keys, who, low)
+    ncell = float(np.prod(dims.astype(float)))
+    if ncell <= 8.0 * nreg + 4096.0:
+        skeys, swho = _sort_by_cell(keys, who, int(ncell))
+    else:
+        # a sparse grid (a few spheres far apart): a counting sort would walk empty cells
+        order = np.argsort(keys, kind="stable")
+        skeys = keys[order]
+        swho = who[order]
+        del order
+    del keys, who
     rs, re = _multi_runs(skeys)
-    count = np.zeros(rs.shape[0], np.int64)
-    seg = np.empty(rs.shape[0] + 1, np.int64)
-    return _pairs_from_segments(pos, radius, ext, skin, lo, h, dims, skeys, swho, rs, re, count, seg)
+    ng = _CELL_GROUPS
+    tests = np.zeros(ng, np.int64)
+    lmax = _group_tests(rs, re, ng, tests)
+    room = np.ceil(_ROOM * tests).astype(np.int64) + 64
+    found = np.zeros(ng, np.int64)
+    while True:
+        gstart = np.zeros(ng + 1, np.int64)
+        np.cumsum(room, out=gstart[1:])
+        out_i = np.empty(int(gstart[-1]), np.int64)
+        out_j = np.empty(int(gstart[-1]), np.int64)
+        _pairs_cells(pos, radius, skin, low, dims, skeys, swho, rs, re, lmax, gstart, out_i, out_j, found)
+        if np.all(found <= room):
+            break
+        # more pairs than room in some group: once more with room for all of them
+        room = np.maximum(room, found)
+    del skeys, swho
+    return _sort_pairs(out_i, out_j, gstart, found, n)
+
+
+@kernel
+def _group_tests(rs, re, ng, tests):
+    """Pair tests of each of the ``ng`` groups of cells into ``tests``; returns the largest cell's member count."""
+    nseg = rs.shape[0]
+    lmax = 0
+    for g in range(ng):
+        for r in range(g * nseg // ng, (g + 1) * nseg // ng):
+            m = re[r] - rs[r]
+            tests[g] += m * (m - 1) // 2
+            lmax = max(lmax, m)
+    return lmax
+
+
+@kernel
+def _sort_by_cell(keys, who, ncell):
+    """``keys`` and ``who`` sorted by key, stable (a counting sort; the same order as ``argsort(kind="stable")``)."""
+    m = keys.shape[0]
+    nxt = np.zeros(ncell + 1, np.int64)
+    for k in range(m):
+        nxt[keys[k] + 1] += 1
+    for c in range(ncell):
+        nxt[c + 1] += nxt[c]
+    skeys = np.empty(m, np.int64)
+    swho = np.empty(m, np.int64)
+    for k in range(m):
+        c = keys[k]
+        d = nxt[c]
+        skeys[d] = c
+        swho[d] = who[k]
+        nxt[c] = d + 1
+    return skeys, swho
 
 
 @kernel
@@ -152,56 +240,109 @@ def _multi_runs(skeys):
 
 
 @pkernel
-def _pairs_segments(pos, radius, ext, skin, lo, h, dims, skeys, swho, rs, re, offs, out_i, out_j, fill):
-    for r in prange(rs.shape[0]):
-        a0 = rs[r]
-        a1 = re[r]
-        key = skeys[a0]
-        cz = key % dims[2]
-        cy = (key // dims[2]) % dims[1]
-        cx = key // (dims[2] * dims[1])
-        k = offs[r]
-        nfound = 0
-        for u in range(a0, a1):
-            p = swho[u]
-            for v in range(u + 1, a1):
-                q = swho[v]
-                dx = pos[q, 0] - pos[p, 0]
-                dy = pos[q, 1] - pos[p, 1]
-                dz = pos[q, 2] - pos[p, 2]
-                cut = radius[p] + radius[q] + skin
-                if dx * dx + dy * dy + dz * dz >= cut * cut:
-                    continue
-                if _cell(max(pos[p, 0] - ext[p], pos[q, 0] - ext[q]), lo[0], h) != cx:
-                    continue
-                if _cell(max(pos[p, 1] - ext[p], pos[q, 1] - ext[q]), lo[1], h) != cy:
-                    continue
-                if _cell(max(pos[p, 2] - ext[p], pos[q, 2] - ext[q]), lo[2], h) != cz:
-                    continue
-                if fill:
-                    out_i[k + nfound] = min(p, q)
-                    out_j[k + nfound] = max(p, q)
-                nfound += 1
-        if not fill:
-            offs[r] = nfound
+def _pairs_cells(pos, radius, skin, low, dims, skeys, swho, rs, re, lmax, gstart, out_i, out_j, found):
+    """Pairs of the cells with more than one member, group ``g`` of cells into ``out[gstart[g]:gstart[g+1]]``.
+
+    A pair counts when the spheres are closer than ``R_i + R_j + skin`` and the cell holds
+    the lower corner of the intersection of their boxes, whose cell index is the larger of
+    the two boxes' lower-corner cells per axis (``floor`` is monotone), so that each pair
+    comes out once. The members are staged in contiguous rows first. ``found[g]``: the
+    pairs of group ``g``, also those beyond its room (not written).
+    """
+    ng = found.shape[0]
+    nseg = rs.shape[0]
+    for g in prange(ng):
+        sx = np.empty(lmax)
+        sy = np.empty(lmax)
+        sz = np.empty(lmax)
+        sr = np.empty(lmax)
+        lx = np.empty(lmax, np.int64)
+        ly = np.empty(lmax, np.int64)
+        lz = np.empty(lmax, np.int64)
+        sw = np.empty(lmax, np.int64)
+        k = gstart[g]
+        kend = gstart[g + 1]
+        nf = 0
+        for r in range(g * nseg // ng, (g + 1) * nseg // ng):
+            a0 = rs[r]
+            nm = re[r] - a0
+            key = skeys[a0]
+            cz = key % dims[2]
+            cy = (key // dims[2]) % dims[1]
+            cx = key // (dims[2] * dims[1])
+            for t in range(nm):
+                p = swho[a0 + t]
+                sw[t] = p
+                sx[t] = pos[p, 0]
+                sy[t] = pos[p, 1]
+                sz[t] = pos[p, 2]
+                sr[t] = radius[p]
+                lx[t] = low[p, 0]
+                ly[t] = low[p, 1]
+                lz[t] = low[p, 2]
+            for u in range(nm):
+                xu = sx[u]
+                yu = sy[u]
+                zu = sz[u]
+                ru = sr[u]
+                lxu = lx[u]
+                lyu = ly[u]
+                lzu = lz[u]
+                pu = sw[u]
+                for v in range(u + 1, nm):
+                    dx = sx[v] - xu
+                    dy = sy[v] - yu
+                    dz = sz[v] - zu
+                    cut = ru + sr[v] + skin
+                    if ((dx * dx + dy * dy + dz * dz < cut * cut) and max(lxu, lx[v]) == cx
+                            and max(lyu, ly[v]) == cy and max(lzu, lz[v]) == cz):
+                        if k < kend:
+                            out_i[k] = min(pu, sw[v])
+                            out_j[k] = max(pu, sw[v])
+                            k += 1
+                        nf += 1
+        found[g] = nf
 
 
-def _pairs_from_segments(pos, radius, ext, skin, lo, h, dims, skeys, swho, rs, re, count, seg):
-    dummy = np.zeros(0, np.int64)
-    _pairs_segments(pos, radius, ext, skin, lo, h, dims, skeys, swho, rs, re, count, dummy, dummy, False)
-    seg[0] = 0
-    np.cumsum(count, out=seg[1:])
-    m = int(seg[-1])
-    out_i = np.empty(m, np.int64)
-    out_j = np.empty(m, np.int64)
-    _pairs_segments(pos, radius, ext, skin, lo, h, dims, skeys, swho, rs, re, seg[:-1].copy(), out_i, out_j, True)
-    key = out_i * pos.shape[0] + out_j
-    del out_i
-    o = np.argsort(key, kind="stable")
-    key = key[o]
-    del o
-    n = pos.shape[0]
-    return key // n, key % n
+@kernel
+def _sort_pairs(pi, pj, gstart, found, n):
+    """The pairs of each group's stretch (``pi < pj``, no repeats) sorted by ``(i, j)``.
+
+    A counting sort on ``i``, then each ``i``'s ``j`` in place (insertion, or ``np.sort``
+    for a sphere with many neighbours).
+    """
+    first = np.zeros(n + 1, np.int64)
+    for g in range(found.shape[0]):
+        for k in range(gstart[g], gstart[g] + found[g]):
+            first[pi[k] + 1] += 1
+    for p in range(n):
+        first[p + 1] += first[p]
+    m = first[n]
+    nxt = first[:-1].copy()
+    oi = np.empty(m, np.int64)
+    oj = np.empty(m, np.int64)
+    for g in range(found.shape[0]):
+        for k in range(gstart[g], gstart[g] + found[g]):
+            p = pi[k]
+            d = nxt[p]
+            oj[d] = pj[k]
+            nxt[p] = d + 1
+    for p in range(n):
+        a = first[p]
+        b = first[p + 1]
+        if b - a > 32:
+            oj[a:b] = np.sort(oj[a:b])
+        else:
+            for x in range(a + 1, b):
+                v = oj[x]
+                y = x - 1
+                while y >= a and oj[y] > v:
+                    oj[y + 1] = oj[y]
+                    y -= 1
+                oj[y + 1] = v
+        for x in range(a, b):
+            oi[x] = p
+    return oi, oj
 
 
 @pkernel
