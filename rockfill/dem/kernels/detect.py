@@ -120,10 +120,10 @@ def find_pairs(pos, radius, skin, h):
     group of cells writing into its own stretch of the output), and the pairs are put in
     ``(i, j)`` order by a counting sort on ``i``. The same pairs in the same order as the
     version it replaced (two passes over the cells, each member read from the sphere
-    arrays, and ``argsort`` for both sorts): 11.1 -> 4.4 ms on the 10k random benchmark
-    pack and 8.2 -> 2.8 ms on the 10k FCC pack (one thread, the cell size of
-    :func:`~rockfill.dem.detection.grid.choose_cell_size`), 2-3x on packs with size ratios
-    1 to 60.
+    arrays, and ``argsort`` for both sorts): 8.3 -> 2.9 ms on the 10k random benchmark pack
+    and 12.5 -> 3.1 ms on the 10k FCC pack (best of 15, one thread, each at the cell size
+    that its cost weight in :func:`~rockfill.dem.detection.grid.choose_cell_size` picks),
+    2-3x at any one cell size on packs with size ratios 1 to 60.
     """
     n = pos.shape[0]
     if n < 2:
