@@ -80,7 +80,21 @@ def test_cells_with_more_pairs_than_room_and_sparse_grids_give_all_pairs(monkeyp
     tight = find_pairs(pos, rad, skin, h)
     assert set(zip(tight[0].tolist(), tight[1].tolist())) == expect
     assert np.array_equal(tight[0], ref[0]) and np.array_equal(tight[1], ref[1])
-    # a grid with far more cells than registrations is sorted by argsort, not by counting
+    # a grid with far more cells than registrations is sorted by argsort, not by counting:
+    # the counting sort then sorts only the pairs (by i, keys below the sphere count)
+    monkeypatch.setattr(detect, "_ROOM", 0.2)
+    sorted_keys = []
+    counting = detect._counting_sort
+
+    def spy(keys, vals, nkeys):
+        sorted_keys.append(nkeys)
+        return counting(keys, vals, nkeys)
+
+    monkeypatch.setattr(detect, "_counting_sort", spy)
+    find_pairs(pos, rad, skin, h)
+    assert len(sorted_keys) == 2, "the dense grid's cells, then the pairs"
+    sorted_keys.clear()
     far = np.vstack([pos, [[50.0, 50.0, 50.0]]])
     i, j = find_pairs(far, np.append(rad, rad[0]), skin, h)
+    assert sorted_keys == [len(rad) + 1]
     assert np.array_equal(i, ref[0]) and np.array_equal(j, ref[1])

@@ -118,7 +118,7 @@ def find_pairs(pos, radius, skin, h):
     few cells per registration (a stable ``argsort`` otherwise: the same order); cell by
     cell the members are staged in contiguous rows and tested pair by pair (one pass, each
     group of cells writing into its own stretch of the output), and the pairs are put in
-    ``(i, j)`` order by a counting sort on ``i``. The same pairs in the same order as the
+    ``(i, j)`` order by the same counting sort on ``i``, then each ``i``'s ``j``. The same pairs in the same order as the
     version it replaced (two passes over the cells, each member read from the sphere
     arrays, and ``argsort`` for both sorts): 8.3 -> 2.9 ms on the 10k random benchmark pack
     and 12.5 -> 3.1 ms on the 10k FCC pack (best of 15, one thread, each at the cell size
@@ -149,7 +149,7 @@ def find_pairs(pos, radius, skin, h):
     _fill_regs(pos, ext, lo, h, dims, start, keys, who, low)
     ncell = float(np.prod(dims.astype(float)))
     if ncell <= 8.0 * nreg + 4096.0:
-        skeys, swho = _sort_by_cell(keys, who, int(ncell))
+        skeys, swho = _counting_sort(keys, who, int(ncell))
     else:
         # a sparse grid (a few spheres far apart): a counting sort would walk empty cells
         order = np.argsort(keys, kind="stable")
@@ -174,7 +174,13 @@ def find_pairs(pos, radius, skin, h):
         # more pairs than room in some group: once more with room for all of them
         room = np.maximum(room, found)
     del skeys, swho
-    return _sort_pairs(out_i, out_j, gstart, found, n)
+    pi = np.concatenate([out_i[gstart[g]:gstart[g] + found[g]] for g in range(ng)])
+    pj = np.concatenate([out_j[gstart[g]:gstart[g] + found[g]] for g in range(ng)])
+    del out_i, out_j
+    oi, oj = _counting_sort(pi, pj, n)
+    del pi, pj
+    _sort_runs(oi, oj)
+    return oi, oj
 
 
 @kernel
@@ -191,23 +197,23 @@ def _group_tests(rs, re, ng, tests):
 
 
 @kernel
-def _sort_by_cell(keys, who, ncell):
-    """``keys`` and ``who`` sorted by key, stable (a counting sort; the same order as ``argsort(kind="stable")``)."""
+def _counting_sort(keys, vals, nkeys):
+    """``keys`` (``0 <= key < nkeys``) and ``vals`` sorted by key, stable: the order of ``argsort(kind="stable")``."""
     m = keys.shape[0]
-    nxt = np.zeros(ncell + 1, np.int64)
+    nxt = np.zeros(nkeys + 1, np.int64)
     for k in range(m):
         nxt[keys[k] + 1] += 1
-    for c in range(ncell):
+    for c in range(nkeys):
         nxt[c + 1] += nxt[c]
     skeys = np.empty(m, np.int64)
-    swho = np.empty(m, np.int64)
+    svals = np.empty(m, np.int64)
     for k in range(m):
         c = keys[k]
         d = nxt[c]
         skeys[d] = c
-        swho[d] = who[k]
+        svals[d] = vals[k]
         nxt[c] = d + 1
-    return skeys, swho
+    return skeys, svals
 
 
 @kernel
@@ -305,31 +311,14 @@ def _pairs_cells(pos, radius, skin, low, dims, skeys, swho, rs, re, lmax, gstart
 
 
 @kernel
-def _sort_pairs(pi, pj, gstart, found, n):
-    """The pairs of each group's stretch (``pi < pj``, no repeats) sorted by ``(i, j)``.
-
-    A counting sort on ``i``, then each ``i``'s ``j`` in place (insertion, or ``np.sort``
-    for a sphere with many neighbours).
-    """
-    first = np.zeros(n + 1, np.int64)
-    for g in range(found.shape[0]):
-        for k in range(gstart[g], gstart[g] + found[g]):
-            first[pi[k] + 1] += 1
-    for p in range(n):
-        first[p + 1] += first[p]
-    m = first[n]
-    nxt = first[:-1].copy()
-    oi = np.empty(m, np.int64)
-    oj = np.empty(m, np.int64)
-    for g in range(found.shape[0]):
-        for k in range(gstart[g], gstart[g] + found[g]):
-            p = pi[k]
-            d = nxt[p]
-            oj[d] = pj[k]
-            nxt[p] = d + 1
-    for p in range(n):
-        a = first[p]
-        b = first[p + 1]
+def _sort_runs(oi, oj):
+    """Sort ``oj`` within each run of equal ``oi`` (insertion, or ``np.sort`` for a sphere with many neighbours)."""
+    m = oi.shape[0]
+    a = 0
+    while a < m:
+        b = a + 1
+        while b < m and oi[b] == oi[a]:
+            b += 1
         if b - a > 32:
             oj[a:b] = np.sort(oj[a:b])
         else:
@@ -340,9 +329,7 @@ def _sort_pairs(pi, pj, gstart, found, n):
                     oj[y + 1] = oj[y]
                     y -= 1
                 oj[y + 1] = v
-        for x in range(a, b):
-            oi[x] = p
-    return oi, oj
+        a = b
 
 
 @pkernel
