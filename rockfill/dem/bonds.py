@@ -267,12 +267,15 @@ class Bonds:
             raise InputError(f"spheres were {what}", source="Bonds", field="spheres", value=n,
                              allowed=f"the {self._n} bonded (add all spheres before attach_bonds)")
 
+    def _rows(self):
+        b = self.list
+        return (b.i, b.j, b.state, b.fresh, b.kn, b.ks, b.tan_phi, b.fn_max, b.fs_max, b.init_delta, b.normal, b.fs,
+                b.fn, b.force, b.cpoint, b.delta, b.break_step, b.break_mode, b.break_pos, b.break_time)
+
     def __call__(self, scene):
-        p, b = scene.particles, self.list
+        p = scene.particles
         self._check_balls(scene)
-        args = (self.law, p.pos, p.vel, p.angvel, p.radius, b.i, b.j, b.state, b.fresh, b.kn, b.ks, b.tan_phi,
-                b.fn_max, b.fs_max, b.init_delta, b.normal, b.fs, b.fn, b.force, b.cpoint, b.delta,
-                b.break_step, b.break_mode, b.break_pos, b.break_time, scene.step_count, scene.time, scene.dt)
+        args = (self.law, p.pos, p.vel, p.angvel, p.radius, *self._rows(), scene.step_count, scene.time, scene.dt)
         order, starts = self._sum_order(scene)
         if numba.get_num_threads() == 1:
             gone = KB.bond_forces_scatter(*args, order, p.force, p.torque)
@@ -281,10 +284,34 @@ class Bonds:
             # the same order as the serial kernel
             gone = KB.bond_forces_scatter(*args, order[:starts[1]], p.force, p.torque)
             gone += KB.bond_forces_slabs(*args, order, starts, p.force, p.torque)
+        self._erased(scene, gone)
+
+    def _erased(self, scene, gone):
         if gone:
             # erased pairs go back to contact detection at the next step
             self._update_excluded()
             scene._need_rebuild = True
+
+    def slab_step_start(self, scene):
+        """The bonds' part of the scene's one-launch step (:func:`~rockfill.dem.kernels.step.slab_steps`).
+
+        Computes the bonds that join two slabs (their rows only). Returns what the kernel
+        takes as ``bond_law, bonds, bond_clock``, and the number of joining bonds erased;
+        hand ``bonds`` and that number to :meth:`slab_step_end` after the kernel.
+        """
+        p = scene.particles
+        self._check_balls(scene)
+        order, starts = self._sum_order(scene)
+        rows = self._rows()
+        gone = KB.bond_forces_unscattered(self.law, p.pos, p.vel, p.angvel, p.radius, *rows, scene.step_count,
+                                          scene.time, scene.dt, order[:starts[1]])
+        per_slab = np.zeros(starts.shape[0] - 2, np.int64)
+        bonds = (scene._slab_label, order, starts, per_slab, *rows)
+        return self.law, bonds, (scene.step_count, scene.time), int(gone)
+
+    def slab_step_end(self, scene, bonds, joining_gone):
+        """After the one-launch step: hand the bonds erased in it back to contact detection."""
+        self._erased(scene, joining_gone + int(bonds[3].sum()))
 
     # -- results
     def counts(self) -> dict:

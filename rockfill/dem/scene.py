@@ -22,7 +22,9 @@ from rockfill.errors import InputError, SimulationError
 from rockfill.dem.detection.grid import GridDetector, carry_history, remap_contacts
 from rockfill.dem.kernels import detect as KD
 from rockfill.dem.kernels import forces as KF
-from rockfill.dem.kernels.integrate import leap_stage, leapfrog, leapfrog_serial, move_walls, p_wave_step
+from rockfill.dem.kernels.integrate import (LEAP_SCRATCH, chunked_kinetic, leap_stage, leapfrog, leapfrog_serial,
+                                            move_walls, p_wave_step)
+from rockfill.dem.kernels.step import slab_steps
 from rockfill.dem.portable import cube, dot3
 from rockfill.dem.laws.linear import LinearLaw
 from rockfill.dem.materials import Material, pack_materials
@@ -160,8 +162,14 @@ class Scene:
         self._need_rebuild = True
         self._sum_order = None
         self._slab_label = None
+        self._wall_order = None  # each slab's wall contacts and spheres (set with _sum_order)
+        self._members = None
         self._integ = np.zeros(3)
         self._stage = leap_stage(1)  # leapfrog's staging rows, one per thread (set by run)
+        # the one-launch step's per-sphere kinetic energies, staging rows and per-slab parts
+        self._ke = np.zeros(0)
+        self._slab_stage = np.empty((0, LEAP_SCRATCH))
+        self._slab_parts = np.zeros((0, 3))
         self._energy_scale = -1.0
         self._wall_k = np.zeros(0)
         self._serial = None  # one numba thread: fused scatter path (set per run)
@@ -405,8 +413,14 @@ class Scene:
     def _make_sum_order(self):
         # slabs from the positions of the last rebuild (kept in checkpoints), so that a
         # resumed run sums in the same order
-        self._slab_label = KF.slab_labels(self._ref_pos, self.slabs)
-        self._sum_order = KF.slab_order(self._slab_label, self.pairs.i, self.pairs.j, self.slabs)
+        label = KF.slab_labels(self._ref_pos, self.slabs)
+        self._slab_label = label
+        self._sum_order = KF.slab_order(label, self.pairs.i, self.pairs.j, self.slabs)
+        # each slab's wall contacts and spheres, for the one-launch step (slab_steps)
+        wi = self.wall_pairs.i
+        self._wall_order = KF.slab_order(label, wi, wi, self.slabs)
+        rows = np.arange(self.particles.n, dtype=np.int64)
+        self._members = KF.slab_order(label, rows, rows, self.slabs)
 
     def _forces(self, dt):
         p, c, wc, w = self.particles, self.pairs, self.wall_pairs, self.wall_arrays
@@ -427,14 +441,53 @@ class Scene:
             KF.wall_forces_scatter(self.law, p.pos, p.vel, p.angvel, p.radius, p.mass, p.material, self._mats,
                                    w.kind, w.point, w.axis, w.radius, w.length, w.velocity, w.material, wc.i,
                                    wc.j, wc.real, wc.params, wc.delta, wc.normal, wc.cpoint, wc.fn, wc.fs_el,
-                                   wc.force, dt, p.force, p.torque)
+                                   wc.force, dt, self._wall_order[0], p.force, p.torque)
         for k in self.force_kernels:
             k(self)
+        self._sum_wall_forces()
+
+    def _sum_wall_forces(self):
+        w, wc = self.wall_arrays, self.wall_pairs
         if w.kind.shape[0]:
             nw = w.kind.shape[0]
             if self._wall_k.shape[0] != nw:
                 self._wall_k = np.zeros(nw)
             KF.sum_wall_forces(wc.j, wc.real, wc.force, wc.fn, wc.delta, nw, w.force, self._wall_k)
+
+    def _slab_step(self, dt):
+        """Forces and leapfrog in one parallel launch (:func:`~rockfill.dem.kernels.step.slab_steps`).
+
+        For several threads, no force kernels but the bonds, no orientation: bit-identical
+        to :meth:`_forces` followed by the leapfrog, one wake-up of the workers instead of
+        two (three with bonds).
+        """
+        p, c, wc, w = self.particles, self.pairs, self.wall_pairs, self.wall_arrays
+        order, starts = self._sum_order
+        KF.pair_forces_scatter(self.law, p.pos, p.vel, p.angvel, p.radius, p.mass, p.material, self._mats, c.i, c.j,
+                               c.real, c.params, c.delta, c.normal, c.cpoint, c.fn, c.fs_el, c.force, dt,
+                               order[:starts[1]], p.force, p.torque)
+        ns = starts.shape[0] - 2
+        if self._ke.shape[0] != p.n:
+            self._ke = np.zeros(p.n)
+        if self._slab_stage.shape[0] != ns:
+            self._slab_stage = np.empty((ns, LEAP_SCRATCH))
+            self._slab_parts = np.zeros((ns, 3))
+        walls = (w.kind, w.point, w.axis, w.radius, w.length, w.velocity, w.material)
+        wall_pairs = (wc.i, wc.j, wc.real, wc.params, wc.delta, wc.normal, wc.cpoint, wc.fn, wc.fs_el, wc.force)
+        worder, wstarts = self._wall_order
+        members, mstarts = self._members
+        # only bonds can be in force_kernels here (see _one_step)
+        bond_law, bonds, clock, gone = (self.bonds.slab_step_start(self) if self.force_kernels
+                                        else (None, None, None, 0))
+        slab_steps(self.law, p.pos, p.vel, p.angvel, p.radius, p.mass, p.material, self._mats, c.i, c.j, c.real,
+                   c.params, c.delta, c.normal, c.cpoint, c.fn, c.fs_el, c.force, order, starts, walls, wall_pairs,
+                   worder, wstarts, members, mstarts, p.force, p.torque, p.ext_force, p.inertia, p.fixed,
+                   self.gravity, self.damping, dt, self._ref_pos, self._slab_stage, self._ke, self._slab_parts,
+                   bond_law, bonds, clock)
+        if bonds is not None:
+            self.bonds.slab_step_end(self, bonds, gone)
+        chunked_kinetic(self._ke, self._slab_parts, self._integ)
+        self._sum_wall_forces()
 
     def _servo(self, dt):
         w = self.wall_arrays
@@ -454,14 +507,20 @@ class Scene:
         if self._need_rebuild:
             self._rebuild()
         dt = self.dt
-        self._forces(dt)
-        self._servo(dt)
         p, w = self.particles, self.wall_arrays
         integ = self._integ
-        # one thread: a serial kernel (a parallel launch costs ~20 µs even on one thread)
-        step = leapfrog_serial if self._serial else leapfrog
-        step(p.pos, p.vel, p.angvel, p.orient, p.force, p.torque, p.ext_force, p.mass, p.inertia, p.fixed,
-             self.gravity, self.damping, dt, self._ref_pos, self.track_orientation, integ, self._stage)
+        # one parallel launch for forces and leapfrog, unless a force kernel other than the
+        # bonds must see all contact forces first, or orientations are integrated
+        if not (self._serial or self.track_orientation or any(k is not self.bonds for k in self.force_kernels)):
+            self._slab_step(dt)
+            self._servo(dt)
+        else:
+            self._forces(dt)
+            self._servo(dt)
+            # one thread: a serial kernel (a parallel launch costs ~20 µs even on one thread)
+            step = leapfrog_serial if self._serial else leapfrog
+            step(p.pos, p.vel, p.angvel, p.orient, p.force, p.torque, p.ext_force, p.mass, p.inertia, p.fixed,
+                 self.gravity, self.damping, dt, self._ref_pos, self.track_orientation, integ, self._stage)
         # one kernel instead of five small NumPy temporaries (a few µs a step on small scenes)
         dw = move_walls(w.point, w.velocity, w.ref_point, dt) if w.kind.shape[0] else 0.0
         self.step_count += 1

@@ -19,23 +19,26 @@ def state_arrays(s):
     return out
 
 
-def make(law):
+def make(law, threads=None):
     s = gravity_box(law, n=120, seed=4)
+    s.threads = threads  # 2: the one-launch parallel step (no bonds)
     # a servo platen pressing from above, so that wall state and servo take part
     s.add_wall(disc([0.05, 0.05, 0.09], [0, 0, -1], 0.04, servo=Servo(500.0, max_speed=0.05)))
     return s
 
 
-@pytest.mark.parametrize("law", [LinearLaw(beta_n=0.1, beta_s=0.1), HertzMindlinLaw(0.05, 0.05)])
-def test_resume_is_bitwise_identical(tmp_path, law):
+@pytest.mark.parametrize("law,threads", [(LinearLaw(beta_n=0.1, beta_s=0.1), None), (HertzMindlinLaw(0.05, 0.05), None),
+                                         (HertzMindlinLaw(0.05, 0.05), 2)])
+def test_resume_is_bitwise_identical(tmp_path, law, threads):
     n, k = 8000, 3100
-    ref = make(law)
+    ref = make(law, threads)
     ref.run(n)
-    a = make(law)
+    a = make(law, threads)
     a.run(k)
     path = save_checkpoint(a, tmp_path / "ck.npz")
     del a
     b = load_checkpoint(path)
+    b.threads = threads
     assert b.step_count == k
     b.run(n - k)
     assert b.step_count == ref.step_count and b.time == ref.time

@@ -99,3 +99,70 @@ def test_serial_and_parallel_kernels_share_one_compiled_body():
         # one compilation per law type (the first argument of the force bodies)
         keys = [sig[0] if b is not _leap_group else None for sig in b.signatures]
         assert len(keys) == len(set(keys)), (b.py_func.__name__, b.signatures)
+
+
+@pytest.mark.skipif(numba.config.NUMBA_NUM_THREADS < 2, reason="needs 2 threads")
+@pytest.mark.parametrize("bonded", [False, True])
+def test_one_launch_step_equals_the_two_kernel_step_and_the_serial_one(monkeypatch, bonded):
+    # three slabs on two threads; a cylinder, a servo platen, a fixed sphere, an external
+    # force and gravity, with or without bonds (some of which break); a no-op force kernel
+    # sends a run through the two-kernel step
+    import rockfill.dem.scene as scene_mod
+    from rockfill.dem import Servo, cylinder, plane
+    from rockfill.dem.bonds import attach_bonds
+    from rockfill.dem.laws.jcfpm import JCFPMLaw
+
+    launches = []
+    real_slab_steps = scene_mod.slab_steps
+    monkeypatch.setattr(scene_mod, "slab_steps", lambda *a: launches.append(1) or real_slab_steps(*a))
+
+    def run(threads, force_kernel):
+        pos, rad = lattice_spheres(6, 0.01, 0.0051, 0.02, seed=5)
+        pos[:, :2] -= 0.03
+        s = Scene([Material(1e7, 0.3, 2600.0, friction_angle=0.5)], HertzMindlinLaw(), gravity=(0, 0, -9.81),
+                  damping=0.2, threads=threads, slabs=3)
+        s.add_spheres(pos, rad, vel=np.random.default_rng(6).normal(0.0, 0.05, pos.shape))
+        s.particles.fixed[7] = 0b111111
+        s.particles.ext_force[11] = (0.01, -0.02, 0.03)
+        s.add_wall(cylinder([0, 0, 0], [0, 0, 1], 0.045))
+        s.add_wall(plane([0, 0, 0], [0, 0, 1]))
+        s.add_wall(plane([0, 0, 0.062], [0, 0, -1], servo=Servo(2e3, area=0.0064, max_speed=0.05, gain=0.3)))
+        if bonded:
+            attach_bonds(s, JCFPMLaw(6e3, 6e4, 0.5, 0.3), gamma_int=1.01)
+        if force_kernel:
+            s.add_force_kernel(lambda scene: None)
+        kin = []
+        s.add_recorder(lambda scene: kin.append(scene.kinetic_energy_now()), every=50)
+        s.run(800)
+        return s, kin
+
+    before = len(launches)
+    fused, kin_fused = run(2, False)
+    assert len(launches) - before == 800  # every step took the one launch
+    two_kernel, kin_two = run(2, True)
+    serial, kin_serial = run(1, False)
+    assert len(launches) - before == 800
+    for other, kin in ((two_kernel, kin_two), (serial, kin_serial)):
+        for name in ("pos", "vel", "angvel", "force", "torque"):
+            assert getattr(fused.particles, name).tobytes() == getattr(other.particles, name).tobytes(), name
+        assert fused.pairs.fs_el.tobytes() == other.pairs.fs_el.tobytes()
+        assert fused.wall_pairs.fs_el.tobytes() == other.wall_pairs.fs_el.tobytes()
+        assert fused.wall_arrays.force.tobytes() == other.wall_arrays.force.tobytes()
+        assert fused.wall_arrays.point.tobytes() == other.wall_arrays.point.tobytes()
+        assert fused._integ.tobytes() == other._integ.tobytes()
+        assert kin_fused == kin
+        if bonded:
+            for name in ("fs", "force", "state", "break_step"):
+                assert getattr(fused.bonds.list, name).tobytes() == getattr(other.bonds.list, name).tobytes(), name
+    if bonded:
+        b = fused.bonds.list
+        assert 0 < np.count_nonzero(b.break_mode) < b.k  # some bonds broke, not all
+        assert fused.bonds._order[2][1] > 0  # some join two slabs
+    p = fused.particles
+    assert np.all(p.vel[7] == np.random.default_rng(6).normal(0.0, 0.05, p.pos.shape)[7])  # the fixed one
+    # contacts and wall contacts on every slab, and contacts that join two of them
+    order, starts = fused._sum_order
+    assert starts[1] > 0 and np.all(np.diff(starts[1:]) > 0)
+    assert np.all(np.diff(fused._wall_order[1][1:]) > 0)
+    assert fused.wall_pairs.real.sum() > 10 and fused.pairs.real.sum() > 20
+    assert fused.wall_arrays.point[2, 2] != 0.062  # the servo moved

@@ -16,7 +16,7 @@ from __future__ import annotations
 import numpy as np
 from numba import prange
 
-from rockfill.dem.kernels._jit import kernel, pkernel, shared
+from rockfill.dem.kernels._jit import inline, kernel, pkernel, shared
 from rockfill.dem.kernels.forces import _add_lever, _flat
 from rockfill.dem.kernels.geometry import PAIR_ROWS, gather_pair, pair_kinematics
 from rockfill.dem.laws.jcfpm import GONE, NO_BREAK, bond_force
@@ -33,11 +33,13 @@ BOND_CHUNK = 64
 #: rows of the gathered sphere and bond data, and of the kinematics, per chunk
 _NG = PAIR_ROWS + 2  # + the shear stiffness and the fresh flag
 _NK = 10
+#: scratch doubles of one :func:`_bond_range` call
+BOND_SCRATCH = (_NG + _NK) * BOND_CHUNK
 
 
 @shared
 def _bond_range(law, lo, hi, pos, vel, angvel, radius, ends, state, fresh, stiff, tanphi, init_delta, normal, fs,
-                fn_a, force, cpoint, delta_a, bstep, bmode, bpos, btime, clock, scatter, out_f, out_t, gone, scr):
+                fn_a, force, cpoint, delta_a, bstep, bmode, bpos, btime, clock, out_f, out_t, gone, scr):
     """Bonds ``order[lo:hi]`` for one step (flat arrays); counts the bonds erased in ``gone[slot]``.
 
     Three passes per chunk of :data:`BOND_CHUNK` bonds: (1) gather the two balls' data and
@@ -57,10 +59,12 @@ def _bond_range(law, lo, hi, pos, vel, angvel, radius, ends, state, fresh, stiff
     ``prange`` body that the parfor pass reads in no time.
     ``ends = (bi, bj, order)``, ``stiff = (kn, ks, fn_max, fs_max)``, ``clock = (step, time, dt, slot)``:
     read-only tuples (grouped when the helper was inlined: a call with more than 30 arguments compiles to
-    ``f(*args)``, which numba cannot inline; arrays written stay plain arguments). With
-    ``scatter`` the force and its torques are added to ``out_f``, ``out_t`` (flat) at once,
-    from registers (:func:`~rockfill.dem.kernels.forces._add_lever`).
+    ``f(*args)``, which numba cannot inline; arrays written stay plain arguments). Unless
+    ``out_f`` is empty, the force and its torques are added to ``out_f``, ``out_t`` (flat)
+    at once, from registers (:func:`~rockfill.dem.kernels.forces._add_lever`). (Not a
+    flag: a literal ``True`` and ``False`` from the callers would compile the body twice.)
     """
+    scatter = out_f.shape[0] > 0
     kn, ks, fn_max, fs_max = stiff
     step, time, dt, slot = clock
     bi, bj, order = ends
@@ -173,13 +177,75 @@ def bond_forces_scatter(law, pos, vel, angvel, radius, bi, bj, state, fresh, kn,
     even on one thread.
     """
     cnt = np.zeros(1, np.int64)
-    scr = np.empty((_NG + _NK) * BOND_CHUNK)
+    scr = np.empty(BOND_SCRATCH)
     # int64 bounds and slot, as the slab kernel passes: one compilation of the body for both
     _bond_range(law, np.int64(0), order.shape[0], _flat(pos), _flat(vel), _flat(angvel), radius, (bi, bj, order),
                 state, fresh, (kn, ks, fn_max, fs_max), tanphi, init_delta, _flat(normal), _flat(fs), fn_a,
-                _flat(force), _flat(cpoint), delta_a, bstep, bmode, _flat(bpos), btime, (step, time, dt, np.int64(0)), True,
+                _flat(force), _flat(cpoint), delta_a, bstep, bmode, _flat(bpos), btime, (step, time, dt, np.int64(0)),
                 _flat(out_f), _flat(out_t), cnt, scr)
     return cnt[0]
+
+
+@kernel
+def bond_forces_unscattered(law, pos, vel, angvel, radius, bi, bj, state, fresh, kn, ks, tanphi, fn_max, fs_max,
+                            init_delta, normal, fs, fn_a, force, cpoint, delta_a, bstep, bmode, bpos, btime, step,
+                            time, dt, order):
+    """:func:`bond_forces_scatter` without adding the forces to the balls: only the bonds' rows.
+
+    For the bonds that join two slabs in the one-launch step
+    (:func:`~rockfill.dem.kernels.step.slab_steps`), where each slab's thread then adds
+    them to its own balls (:func:`joining_bonds_onto_slab`). Returns the number of bonds erased.
+    """
+    cnt = np.zeros(1, np.int64)
+    scr = np.empty(BOND_SCRATCH)
+    nothing = np.empty(0)
+    _bond_range(law, np.int64(0), order.shape[0], _flat(pos), _flat(vel), _flat(angvel), radius, (bi, bj, order),
+                state, fresh, (kn, ks, fn_max, fs_max), tanphi, init_delta, _flat(normal), _flat(fs), fn_a,
+                _flat(force), _flat(cpoint), delta_a, bstep, bmode, _flat(bpos), btime, (step, time, dt, np.int64(0)),
+                nothing, nothing, cnt, scr)
+    return cnt[0]
+
+
+@inline
+def joining_bonds_onto_slab(order, lo, hi, label, s, bi, bj, state, radius, normal, force, delta_a, out_f, out_t):
+    """Add the forces of bonds ``order[lo:hi]``, already computed, to the balls of slab ``s`` (2-D arrays).
+
+    The operations of the scatter of :func:`_bond_range` (:func:`~rockfill.dem.kernels.forces._add_lever`),
+    from the bond's stored force, normal and overlap, for each end whose ball has label
+    ``s``: the other end is left to its own slab's thread. Erased bonds add nothing.
+    """
+    for k in range(lo, hi):
+        c = order[k]
+        if state[c] == GONE:
+            continue
+        a = bi[c]
+        b = bj[c]
+        fx = force[c, 0]
+        fy = force[c, 1]
+        fz = force[c, 2]
+        nx = normal[c, 0]
+        ny = normal[c, 1]
+        nz = normal[c, 2]
+        d = delta_a[c]
+        tx = ny * fz - nz * fy
+        ty = nz * fx - nx * fz
+        tz = nx * fy - ny * fx
+        if label[a] == s:
+            li = radius[a] - 0.5 * d
+            out_f[a, 0] -= fx
+            out_f[a, 1] -= fy
+            out_f[a, 2] -= fz
+            out_t[a, 0] -= li * tx
+            out_t[a, 1] -= li * ty
+            out_t[a, 2] -= li * tz
+        if label[b] == s:
+            lj = radius[b] - 0.5 * d
+            out_f[b, 0] += fx
+            out_f[b, 1] += fy
+            out_f[b, 2] += fz
+            out_t[b, 0] -= lj * tx
+            out_t[b, 1] -= lj * ty
+            out_t[b, 2] -= lj * tz
 
 
 @pkernel
@@ -205,9 +271,9 @@ def bond_forces_slabs(law, pos, vel, angvel, radius, bi, bj, state, fresh, kn, k
     ot_ = _flat(out_t)
     ns = starts.shape[0] - 2
     cnt = np.zeros(ns, np.int64)  # bonds erased per slab
-    scr = np.empty((ns, (_NG + _NK) * BOND_CHUNK))  # one scratch row per slab
+    scr = np.empty((ns, BOND_SCRATCH))  # one scratch row per slab
     for s in prange(ns):
         _bond_range(law, starts[s + 1], starts[s + 2], pos_, vel_, ang_, radius, (bi, bj, order), state, fresh,
                     (kn, ks, fn_max, fs_max), tanphi, init_delta, nor_, fs_, fn_a, frc_, cpt_, delta_a, bstep,
-                    bmode, bps_, btime, (step, time, dt, np.int64(s)), True, of_, ot_, cnt, scr[s])
+                    bmode, bps_, btime, (step, time, dt, np.int64(s)), of_, ot_, cnt, scr[s])
     return cnt.sum()

@@ -7,7 +7,9 @@ per thread (:func:`slab_labels`, :func:`slab_order`): the contacts that join two
 summed first on one thread, then every slab in parallel, each thread writing only its own
 spheres' rows. Every sphere receives its contacts in the same order on any thread count,
 so results are bit-identical between 1 and N threads for a given number of slabs. A bond
-kernel (JCFPM) does the same with its own list. Torques follow the law's YADE form
+kernel (JCFPM) does the same with its own list. The scene runs the slabs' loops, their
+walls and bonds and their integration in one parallel launch,
+:func:`rockfill.dem.kernels.step.slab_steps`, which calls the same bodies. Torques follow the law's YADE form
 (``lever_torque`` of :func:`~rockfill.dem.laws.base.register_law`): at the contact point
 (Hertz–Mindlin) or with the levers ``R_k - δ/2`` (linear, JCFPM bonds); walls always at
 the contact point.
@@ -389,16 +391,17 @@ def slab_order(label, ci, cj, nslab):
 
 
 @inline
-def _wall_range(law, lo, hi, pos, vel, angvel, radius, mass, material, mats, walls, ci, cj, real, params, deltas,
-                normal, cpoint, fn_a, fs_el, force, dt, scatter, out_f, out_t):
-    """Sphere–wall candidates ``lo .. hi-1``; with ``scatter`` their forces are added to ``out_f``, ``out_t``.
+def _wall_range(law, order, lo, hi, pos, vel, angvel, radius, mass, material, mats, walls, ci, cj, real, params,
+                deltas, normal, cpoint, fn_a, fs_el, force, dt, scatter, out_f, out_t):
+    """Sphere–wall candidates ``order[lo:hi]``; with ``scatter`` their forces are added to ``out_f``, ``out_t``.
 
     ``walls = (kind, point, axis, radius, length, velocity, material)`` (read-only). The
     loop is inside the helper, as in :func:`_pair_range`, so a serial kernel pays no
     reference counting per contact.
     """
     wkind, wpoint, waxis, wradius, wlength, wvel, wmat = walls
-    for c in range(lo, hi):
+    for k in range(lo, hi):
+        c = order[k]
         i = ci[c]
         w = cj[c]
         ri = radius[i]
@@ -487,12 +490,15 @@ def _wall_range(law, lo, hi, pos, vel, angvel, radius, mass, material, mats, wal
 @kernel
 def wall_forces_scatter(law, pos, vel, angvel, radius, mass, material, mats, wkind, wpoint, waxis, wradius,
                         wlength, wvel, wmat, ci, cj, real, params, deltas, normal, cpoint, fn_a, fs_el,
-                        force, dt, out_f, out_t):
+                        force, dt, order, out_f, out_t):
     """Sphere–wall contact forces added to ``out_f``, ``out_t`` (serial: walls touch few spheres).
 
-    The wall is body ``j``, of infinite radius, not rotating.
+    The wall is body ``j``, of infinite radius, not rotating. ``order``: the contacts in
+    the order they are taken, any permutation in which each sphere's contacts keep their
+    increasing order (the slab order of :func:`slab_order` is one), so the sums do not
+    depend on it.
     """
-    _wall_range(law, 0, ci.shape[0], pos, vel, angvel, radius, mass, material, mats,
+    _wall_range(law, order, 0, order.shape[0], pos, vel, angvel, radius, mass, material, mats,
                 (wkind, wpoint, waxis, wradius, wlength, wvel, wmat), ci, cj, real, params, deltas, normal,
                 cpoint, fn_a, fs_el, force, dt, True, out_f, out_t)
 

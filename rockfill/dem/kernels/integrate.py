@@ -71,7 +71,7 @@ def _kinetic(m, inr, v0x, v0y, v0z, v1x, v1y, v1z, w0x, w0y, w0z, w1x, w1y, w1z)
 
 @inline
 def _leap_range_staged(pos_, vel_, ang_, frc_, trq_, ext_, ref_, mass, inertia, fixed, g0, g1, g2, damping, dt,
-                       lo, hi, s):
+                       lo, hi, s, members, ke):
     """:func:`_leap_range` without orientation, in staged blocks of :data:`LEAP_BLOCK` spheres.
 
     Each block is copied into contiguous rows of a scratch array, updated there by an
@@ -80,15 +80,21 @@ def _leap_range_staged(pos_, vel_, ang_, frc_, trq_, ext_, ref_, mass, inertia, 
     The same operations per degree of freedom as :func:`_leap_range`, so positions and
     velocities are bit-identical to it. ``s``: the calling thread's scratch row,
     :data:`LEAP_SCRATCH` doubles.
+
+    With an empty ``members`` the spheres are rows ``lo .. hi-1``; otherwise they are
+    ``members[lo:hi]`` (one slab's spheres, :func:`rockfill.dem.kernels.step.slab_steps`)
+    and each one's kinetic energy also goes to ``ke[row]``, so that the energy can be
+    summed afterwards in the order of the contiguous chunks (:func:`chunked_kinetic`).
     """
     W = _U(LEAP_BLOCK)
+    listed = members.shape[0] > 0
     e = 0.0
     dm = 0.0
     nb = 0.0
     for b0 in range(lo, hi, LEAP_BLOCK):
         m_ = min(hi, b0 + LEAP_BLOCK) - b0
         for k in range(m_):
-            u = _U(b0 + k)
+            u = _U(members[b0 + k]) if listed else _U(b0 + k)
             q = _U3 * u
             r = _U(k)
             fx = fixed[u]
@@ -135,7 +141,8 @@ def _leap_range_staged(pos_, vel_, ang_, frc_, trq_, ext_, ref_, mass, inertia, 
             d2 = xz - s[r + _U(17) * W]
             s[r + _U(36) * W] = d0 * d0 + d1 * d1 + d2 * d2
         for k in range(m_):
-            q = _U3 * _U(b0 + k)
+            u = _U(members[b0 + k]) if listed else _U(b0 + k)
+            q = _U3 * u
             r = _U(k)
             for a in range(3):
                 ua = _U(a)
@@ -143,6 +150,8 @@ def _leap_range_staged(pos_, vel_, ang_, frc_, trq_, ext_, ref_, mass, inertia, 
                 ang_[q + ua] = s[r + (_U(29) + ua) * W]
                 pos_[q + ua] = s[r + (_U(32) + ua) * W]
             e += s[r + _U(35) * W]
+            if listed:
+                ke[u] = s[r + _U(35) * W]
             dd = s[r + _U(36) * W]
             if not (dd <= 1e300):  # also catches NaN
                 nb += 1.0
@@ -228,6 +237,10 @@ def _leap_group(t, ng, n, chunk, pos_, vel_, ang_, ori_, frc_, trq_, ext_, ref_,
     The body of the ``prange`` of :func:`leapfrog` and of its serial twin, compiled once for
     both (:func:`~rockfill.dem.kernels._jit.shared`). ``row``: the group's staging row.
     """
+    # no member list: the chunks are contiguous rows (writable empties, not frozen globals:
+    # the listed branch stores into the second)
+    rows = np.empty(0, np.int64)
+    rows_ke = np.empty(0)
     for k in range(t * _NCHUNK // ng, (t + 1) * _NCHUNK // ng):
         lo = k * chunk
         hi = min(n, lo + chunk)
@@ -236,7 +249,7 @@ def _leap_group(t, ng, n, chunk, pos_, vel_, ang_, ori_, frc_, trq_, ext_, ref_,
                                     damping, dt, True, lo, hi)
         else:
             e, dm, nb = _leap_range_staged(pos_, vel_, ang_, frc_, trq_, ext_, ref_, mass, inertia, fixed, g0, g1,
-                                           g2, damping, dt, lo, hi, row)
+                                           g2, damping, dt, lo, hi, row, rows, rows_ke)
         acc[k, 0] = e
         acc[k, 1] = dm
         acc[k, 2] = nb
@@ -302,6 +315,33 @@ def leapfrog(pos, vel, angvel, orient, force, torque, ext_force, mass, inertia, 
         e += acc[t, 0]
         dm = max(dm, acc[t, 1])
         nb += acc[t, 2]
+    out[0] = e
+    out[1] = dm
+    out[2] = nb
+
+
+@kernel
+def chunked_kinetic(ke, parts, out):
+    """``out = [kinetic energy, max |x - ref|², n_bad]`` of a step integrated slab by slab.
+
+    ``ke``: each sphere's kinetic energy (rows); ``parts[s] = (·, max |x - ref|², n_bad)``
+    of slab ``s``. The energy is summed in the fixed chunks of :func:`leapfrog` and in
+    the same order, so ``out`` is bit-identical to what :func:`leapfrog` returns for the
+    same spheres (a maximum and a count do not depend on the order).
+    """
+    n = ke.shape[0]
+    chunk = (n + _NCHUNK - 1) // _NCHUNK
+    e = 0.0
+    for k in range(_NCHUNK):
+        ek = 0.0
+        for p in range(k * chunk, min(n, (k + 1) * chunk)):
+            ek += ke[p]
+        e += ek
+    dm = 0.0
+    nb = 0.0
+    for s in range(parts.shape[0]):
+        dm = max(dm, parts[s, 1])
+        nb += parts[s, 2]
     out[0] = e
     out[1] = dm
     out[2] = nb
