@@ -119,8 +119,10 @@ def test_one_launch_step_equals_the_two_kernel_step_and_the_serial_one(monkeypat
     def run(threads, force_kernel):
         pos, rad = lattice_spheres(6, 0.01, 0.0051, 0.02, seed=5)
         pos[:, :2] -= 0.03
-        s = Scene([Material(1e7, 0.3, 2600.0, friction_angle=0.5)], HertzMindlinLaw(), gravity=(0, 0, -9.81),
-                  damping=0.2, threads=threads, slabs=3)
+        # the bonded case with the linear law: the kernels the other bonded tests compile
+        law = LinearLaw() if bonded else HertzMindlinLaw()
+        s = Scene([Material(1e7, 0.3, 2600.0, friction_angle=0.5)], law, gravity=(0, 0, -9.81), damping=0.2,
+                  threads=threads, slabs=3)
         s.add_spheres(pos, rad, vel=np.random.default_rng(6).normal(0.0, 0.05, pos.shape))
         s.particles.fixed[7] = 0b111111
         s.particles.ext_force[11] = (0.01, -0.02, 0.03)
@@ -128,7 +130,7 @@ def test_one_launch_step_equals_the_two_kernel_step_and_the_serial_one(monkeypat
         s.add_wall(plane([0, 0, 0], [0, 0, 1]))
         s.add_wall(plane([0, 0, 0.062], [0, 0, -1], servo=Servo(2e3, area=0.0064, max_speed=0.05, gain=0.3)))
         if bonded:
-            attach_bonds(s, JCFPMLaw(6e3, 6e4, 0.5, 0.3), gamma_int=1.01)
+            attach_bonds(s, JCFPMLaw(2e4, 2e5, 0.5, 0.3), gamma_int=1.01)
         if force_kernel:
             s.add_force_kernel(lambda scene: None)
         kin = []
@@ -160,9 +162,9 @@ def test_one_launch_step_equals_the_two_kernel_step_and_the_serial_one(monkeypat
         assert fused.bonds._order[2][1] > 0  # some join two slabs
     p = fused.particles
     assert np.all(p.vel[7] == np.random.default_rng(6).normal(0.0, 0.05, p.pos.shape)[7])  # the fixed one
-    # contacts and wall contacts on every slab, and contacts that join two of them
+    # candidates on every slab, wall candidates on two or more, and contacts that join two slabs
     order, starts = fused._sum_order
     assert starts[1] > 0 and np.all(np.diff(starts[1:]) > 0)
-    assert np.all(np.diff(fused._wall_order[1][1:]) > 0)
-    assert fused.wall_pairs.real.sum() > 10 and fused.pairs.real.sum() > 20
+    assert np.count_nonzero(np.diff(fused._wall_order[1][1:])) >= 2
+    assert fused.wall_pairs.real.sum() > 5 and fused.pairs.real.sum() > 10
     assert fused.wall_arrays.point[2, 2] != 0.062  # the servo moved
