@@ -105,7 +105,9 @@ class Scene:
         energy scale of the previous check (every ``check_every`` steps).
     """
 
-    #: below this many spheres one thread is faster than several (thread start-up per kernel call)
+    #: below this many spheres one thread is faster than several: a parallel step wakes the
+    #: workers once (~60-120 µs on the KVM guests measured). Random packs, two cores, passive
+    #: wait: 2000 spheres 226 µs a step on one thread, 266 on two; 4000 spheres 385 and 334.
     SERIAL_BELOW = 4000
     #: ``slabs`` for runs whose results must not depend on the machine: the default follows
     #: its core count, and the slab count sets the order of the force sums (round-off)
