@@ -303,8 +303,10 @@ class Bonds:
         self._check_balls(scene)
         order, starts = self._sum_order(scene)
         rows = self._rows()
-        gone = KB.bond_forces_unscattered(self.law, p.pos, p.vel, p.angvel, p.radius, *rows, scene.step_count,
-                                          scene.time, scene.dt, order[:starts[1]])
+        # empty force arrays: the bonds' rows only, no sums onto the balls
+        nowhere = np.empty((0, 3))
+        gone = KB.bond_forces_scatter(self.law, p.pos, p.vel, p.angvel, p.radius, *rows, scene.step_count,
+                                      scene.time, scene.dt, order[:starts[1]], nowhere, nowhere)
         per_slab = np.zeros(starts.shape[0] - 2, np.int64)
         bonds = (scene._slab_label, order, starts, per_slab, *rows)
         return self.law, bonds, (scene.step_count, scene.time), int(gone)

@@ -171,7 +171,7 @@ class Scene:
         # the one-launch step's per-sphere kinetic energies, staging rows and per-slab parts
         self._ke = np.zeros(0)
         self._slab_stage = np.empty((0, LEAP_SCRATCH))
-        self._slab_parts = np.zeros((0, 3))
+        self._slab_parts = np.zeros((0, 2))
         self._energy_scale = -1.0
         self._wall_k = np.zeros(0)
         self._serial = None  # one numba thread: fused scatter path (set per run)
@@ -473,7 +473,7 @@ class Scene:
             self._ke = np.zeros(p.n)
         if self._slab_stage.shape[0] != ns:
             self._slab_stage = np.empty((ns, LEAP_SCRATCH))
-            self._slab_parts = np.zeros((ns, 3))
+            self._slab_parts = np.zeros((ns, 2))
         walls = (w.kind, w.point, w.axis, w.radius, w.length, w.velocity, w.material)
         wall_pairs = (wc.i, wc.j, wc.real, wc.params, wc.delta, wc.normal, wc.cpoint, wc.fn, wc.fs_el, wc.force)
         worder, wstarts = self._wall_order

@@ -173,7 +173,9 @@ def bond_forces_scatter(law, pos, vel, angvel, radius, bi, bj, state, fresh, kn,
     """Forces of the bonds ``order`` (in that order), added to ``out_f``, ``out_t``; one thread.
 
     ``force[c]`` is the force on ``bj[c]`` [N]. Returns the number of bonds erased this
-    step. A serial kernel: a parallel launch costs ~20 µs of CPU with the workqueue layer
+    step. With empty ``out_f``, ``out_t`` only the bonds' rows are written (the joining
+    bonds of the one-launch step, :func:`~rockfill.dem.kernels.step.slab_steps`, which each
+    slab's thread then adds to its own balls with :func:`joining_bonds_onto_slab`). A serial kernel: a parallel launch costs ~20 µs of CPU with the workqueue layer
     even on one thread.
     """
     cnt = np.zeros(1, np.int64)
@@ -183,26 +185,6 @@ def bond_forces_scatter(law, pos, vel, angvel, radius, bi, bj, state, fresh, kn,
                 state, fresh, (kn, ks, fn_max, fs_max), tanphi, init_delta, _flat(normal), _flat(fs), fn_a,
                 _flat(force), _flat(cpoint), delta_a, bstep, bmode, _flat(bpos), btime, (step, time, dt, np.int64(0)),
                 _flat(out_f), _flat(out_t), cnt, scr)
-    return cnt[0]
-
-
-@kernel
-def bond_forces_unscattered(law, pos, vel, angvel, radius, bi, bj, state, fresh, kn, ks, tanphi, fn_max, fs_max,
-                            init_delta, normal, fs, fn_a, force, cpoint, delta_a, bstep, bmode, bpos, btime, step,
-                            time, dt, order):
-    """:func:`bond_forces_scatter` without adding the forces to the balls: only the bonds' rows.
-
-    For the bonds that join two slabs in the one-launch step
-    (:func:`~rockfill.dem.kernels.step.slab_steps`), where each slab's thread then adds
-    them to its own balls (:func:`joining_bonds_onto_slab`). Returns the number of bonds erased.
-    """
-    cnt = np.zeros(1, np.int64)
-    scr = np.empty(BOND_SCRATCH)
-    nothing = np.empty(0)
-    _bond_range(law, np.int64(0), order.shape[0], _flat(pos), _flat(vel), _flat(angvel), radius, (bi, bj, order),
-                state, fresh, (kn, ks, fn_max, fs_max), tanphi, init_delta, _flat(normal), _flat(fs), fn_a,
-                _flat(force), _flat(cpoint), delta_a, bstep, bmode, _flat(bpos), btime, (step, time, dt, np.int64(0)),
-                nothing, nothing, cnt, scr)
     return cnt[0]
 
 

@@ -324,7 +324,7 @@ def leapfrog(pos, vel, angvel, orient, force, torque, ext_force, mass, inertia, 
 def chunked_kinetic(ke, parts, out):
     """``out = [kinetic energy, max |x - ref|², n_bad]`` of a step integrated slab by slab.
 
-    ``ke``: each sphere's kinetic energy (rows); ``parts[s] = (·, max |x - ref|², n_bad)``
+    ``ke``: each sphere's kinetic energy (rows); ``parts[s] = (max |x - ref|², n_bad)``
     of slab ``s``. The energy is summed in the fixed chunks of :func:`leapfrog` and in
     the same order, so ``out`` is bit-identical to what :func:`leapfrog` returns for the
     same spheres (a maximum and a count do not depend on the order).
@@ -340,8 +340,8 @@ def chunked_kinetic(ke, parts, out):
     dm = 0.0
     nb = 0.0
     for s in range(parts.shape[0]):
-        dm = max(dm, parts[s, 1])
-        nb += parts[s, 2]
+        dm = max(dm, parts[s, 0])
+        nb += parts[s, 1]
     out[0] = e
     out[1] = dm
     out[2] = nb

@@ -49,7 +49,7 @@ def slab_steps(law, pos, vel, angvel, radius, mass, material, mats, ci, cj, real
     (i, j, real, params, delta, normal, cpoint, fn, fs_el, force)`` of the sphere–wall list.
     ``stage``: one staging row of :data:`~rockfill.dem.kernels.integrate.LEAP_SCRATCH`
     doubles per slab. Writes each sphere's kinetic energy to ``ke`` and each slab's
-    ``(·, max |x - ref|², n_bad)`` to ``parts[s]``. No orientation: scenes that track it
+    ``(max |x - ref|², n_bad)`` to ``parts[s]``. No orientation: scenes that track it
     take the two-kernel step.
 
     ``bonds``: ``None`` (the branch is compiled out), or ``(label, order, starts, gone,
@@ -57,7 +57,7 @@ def slab_steps(law, pos, vel, angvel, radius, mass, material, mats, ci, cj, real
     :func:`~rockfill.dem.kernels.bonds.bond_forces_scatter`'s and ``gone`` one counter per
     slab; ``bond_law`` the bonds' law, ``bond_clock = (step, time)``. The bonds that join
     two slabs must have been computed already
-    (:func:`~rockfill.dem.kernels.bonds.bond_forces_unscattered`): each thread adds them to
+    (:func:`~rockfill.dem.kernels.bonds.bond_forces_scatter` with empty force arrays): each thread adds them to
     its own balls after their walls, then its slab's bonds, the order of the multi-kernel
     step (contacts, walls, then the bonds as a force kernel).
     """
@@ -86,14 +86,13 @@ def _slab_step(law, s, pos, vel, angvel, radius, mass, material, mats, ci, cj, r
                 out_t)
     if bonds is not None:
         _slab_bonds(s, bond_law, bonds, bond_clock, pos, vel, angvel, radius, dt, out_f, out_t)
-    e, dm, nb = _leap_range_staged(pos.reshape(pos.size), vel.reshape(vel.size), angvel.reshape(angvel.size),
+    _, dm, nb = _leap_range_staged(pos.reshape(pos.size), vel.reshape(vel.size), angvel.reshape(angvel.size),
                                    out_f.reshape(out_f.size), out_t.reshape(out_t.size),
                                    ext_force.reshape(ext_force.size), ref_pos.reshape(ref_pos.size), mass, inertia,
                                    fixed, gravity[0], gravity[1], gravity[2], damping, dt, member_starts[s + 1],
                                    member_starts[s + 2], row, members, ke)
-    parts[s, 0] = e
-    parts[s, 1] = dm
-    parts[s, 2] = nb
+    parts[s, 0] = dm
+    parts[s, 1] = nb
 
 
 @inline
