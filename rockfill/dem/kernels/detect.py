@@ -216,6 +216,15 @@ def _counting_sort(keys, vals, nkeys):
     return skeys, svals
 
 
+@inline
+def _run_end(keys, a):
+    """End (exclusive) of the run of keys equal to ``keys[a]`` that starts at ``a``."""
+    b = a + 1
+    while b < keys.shape[0] and keys[b] == keys[a]:
+        b += 1
+    return b
+
+
 @kernel
 def _multi_runs(skeys):
     """Start and end of each run of equal keys longer than one (cells that can hold a pair)."""
@@ -223,9 +232,7 @@ def _multi_runs(skeys):
     m = 0
     a = 0
     while a < n:
-        b = a + 1
-        while b < n and skeys[b] == skeys[a]:
-            b += 1
+        b = _run_end(skeys, a)
         if b - a > 1:
             m += 1
         a = b
@@ -234,9 +241,7 @@ def _multi_runs(skeys):
     m = 0
     a = 0
     while a < n:
-        b = a + 1
-        while b < n and skeys[b] == skeys[a]:
-            b += 1
+        b = _run_end(skeys, a)
         if b - a > 1:
             rs[m] = a
             re[m] = b
@@ -313,12 +318,9 @@ def _pairs_cells(pos, radius, skin, low, dims, skeys, swho, rs, re, lmax, gstart
 @kernel
 def _sort_runs(oi, oj):
     """Sort ``oj`` within each run of equal ``oi`` (insertion, or ``np.sort`` for a sphere with many neighbours)."""
-    m = oi.shape[0]
     a = 0
-    while a < m:
-        b = a + 1
-        while b < m and oi[b] == oi[a]:
-            b += 1
+    while a < oi.shape[0]:
+        b = _run_end(oi, a)
         if b - a > 32:
             oj[a:b] = np.sort(oj[a:b])
         else:
