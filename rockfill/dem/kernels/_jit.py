@@ -48,17 +48,20 @@ if CACHE and not os.environ.get("NUMBA_CACHE_DIR"):
 # no library loaded libgomp before rockfill.
 #
 # ROCKFILL_OMP_SPIN=1 is for a machine given over to one run: the workers spin for a
-# while (OMP_WAIT_POLICY=ACTIVE, GOMP_SPINCOUNT=30000) before they sleep, as YADE's
-# OpenMP does by default. Waking a sleeping worker costs ~60-120 µs here (a KVM guest),
-# which on two threads ate a third of the gain of the parallel force kernel: the 10k
-# benchmark packs run 1.6x faster on two threads than on one with spinning, 1.2x
-# passive. But a spinning worker steals the core of any other job: with one busy
-# process beside it, a two-thread step took 3.1 ms spinning against 1.8 ms passive.
+# while (OMP_WAIT_POLICY=ACTIVE, GOMP_SPINCOUNT=10000) before they sleep, as YADE's
+# OpenMP does by default. Waking a sleeping worker costs ~90-110 µs a launch here (a
+# microVM; benchmarks/omp_wake.py), which on two threads ate a third of the gain of the
+# parallel step: the 10k random pack runs 1.86x faster on two threads than on one with
+# spinning, 1.33x passive. 10000 spins last ~0.2-0.4 ms here, longer than the serial part
+# between two launches of a 10k-sphere step (~0.1-0.15 ms), and are as fast alone as the
+# 30000 (~1 ms) used before; with one busy process beside the run, a two-thread step took
+# ~2.6 ms with 10000, ~4.1 ms with 30000 and ~1.65 ms passive (median of four runs each),
+# because a worker that spins steals the core of any other job.
 _SPIN = os.environ.get("ROCKFILL_OMP_SPIN", "0") == "1"
 #: environment variables rockfill set itself (removed by :func:`child_env`)
 SET_HERE: dict = {}
 if not os.environ.get("NUMBA_THREADING_LAYER"):
-    wanted = dict(OMP_WAIT_POLICY="ACTIVE", GOMP_SPINCOUNT="30000") if _SPIN else dict(OMP_WAIT_POLICY="PASSIVE")
+    wanted = dict(OMP_WAIT_POLICY="ACTIVE", GOMP_SPINCOUNT="10000") if _SPIN else dict(OMP_WAIT_POLICY="PASSIVE")
     if not any(k in os.environ for k in ("OMP_WAIT_POLICY", "GOMP_SPINCOUNT")):
         for k, v in wanted.items():
             os.environ[k] = v
