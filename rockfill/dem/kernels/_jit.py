@@ -49,7 +49,7 @@ if CACHE and not os.environ.get("NUMBA_CACHE_DIR"):
 #
 # ROCKFILL_OMP_SPIN=1 is for a machine given over to one run: the workers spin for a
 # while (OMP_WAIT_POLICY=ACTIVE, GOMP_SPINCOUNT=10000) before they sleep, as YADE's
-# OpenMP does by default. Waking a sleeping worker costs ~90-110 µs a launch here (a
+# OpenMP does by default. Waking a sleeping worker costs ~60-110 µs a launch here (a
 # microVM; benchmarks/omp_wake.py), which on two threads ate a third of the gain of the
 # parallel step: the 10k random pack runs 1.86x faster on two threads than on one with
 # spinning, 1.33x passive. 10000 spins last ~0.2-0.4 ms here, longer than the serial part
