@@ -95,7 +95,7 @@ PAIR_SCRATCH = (_PG + _PK) * PAIR_CHUNK
 
 @inline
 def _pair_range(law, order, lo, hi, idx, pos, vel, angvel, radius, mass, material, mats, ci, cj, real, params,
-                deltas, normal, cpoint, fn_a, fs_el, force, dt, scatter, out_f, out_t, scr):
+                deltas, normal, cpoint, fn_a, fs_el, force, dt, out_f, out_t, scr):
     """Sphere–sphere candidates ``order[lo:hi]`` (flat arrays): select the touching ones, then their forces.
 
     The force pass runs in chunks of :data:`PAIR_CHUNK` selected candidates and three
@@ -209,15 +209,14 @@ def _pair_range(law, order, lo, hi, idx, pos, vel, angvel, radius, mass, materia
             force[c3] = gx
             force[c3 + _U1] = gy
             force[c3 + _U2] = gz
-            if scatter:
-                i = _U3 * _U(ci[c])
-                j = _U3 * _U(cj[c])
-                if law_lever_torque(law):
-                    _add_lever(i, j, gx, gy, gz, nx, ny, nz, g[K0 + q + _U(15) * W] - 0.5 * delta,
-                               g[K0 + q + _U(16) * W] - 0.5 * delta, out_f, out_t)
-                else:
-                    _add_flat(i, -1.0, gx, gy, gz, cx, cy, cz, pos, out_f, out_t)
-                    _add_flat(j, 1.0, gx, gy, gz, cx, cy, cz, pos, out_f, out_t)
+            i = _U3 * _U(ci[c])
+            j = _U3 * _U(cj[c])
+            if law_lever_torque(law):
+                _add_lever(i, j, gx, gy, gz, nx, ny, nz, g[K0 + q + _U(15) * W] - 0.5 * delta,
+                           g[K0 + q + _U(16) * W] - 0.5 * delta, out_f, out_t)
+            else:
+                _add_flat(i, -1.0, gx, gy, gz, cx, cy, cz, pos, out_f, out_t)
+                _add_flat(j, 1.0, gx, gy, gz, cx, cy, cz, pos, out_f, out_t)
 
 
 @inline
@@ -297,7 +296,7 @@ def _pairs_in_order(law, order, lo, hi, pos_, vel_, ang_, radius, mass, material
     scr = np.empty(PAIR_SCRATCH)
     for b in range(lo, hi, PAIR_BLOCK):
         _pair_range(law, order, b, min(hi, b + PAIR_BLOCK), idx, pos_, vel_, ang_, radius, mass, material, mats,
-                    ci, cj, real, par_, deltas, nor_, cpt_, fn_a, fs_, frc_, dt, True, of_, ot_, scr)
+                    ci, cj, real, par_, deltas, nor_, cpt_, fn_a, fs_, frc_, dt, of_, ot_, scr)
 
 
 @kernel
@@ -392,8 +391,8 @@ def slab_order(label, ci, cj, nslab):
 
 @inline
 def _wall_range(law, order, lo, hi, pos, vel, angvel, radius, mass, material, mats, walls, ci, cj, real, params,
-                deltas, normal, cpoint, fn_a, fs_el, force, dt, scatter, out_f, out_t):
-    """Sphere–wall candidates ``order[lo:hi]``; with ``scatter`` their forces are added to ``out_f``, ``out_t``.
+                deltas, normal, cpoint, fn_a, fs_el, force, dt, out_f, out_t):
+    """Sphere–wall candidates ``order[lo:hi]``, their forces added to ``out_f``, ``out_t``.
 
     ``walls = (kind, point, axis, radius, length, velocity, material)`` (read-only). The
     loop is inside the helper, as in :func:`_pair_range`, so a serial kernel pays no
@@ -470,21 +469,20 @@ def _wall_range(law, order, lo, hi, pos, vel, angvel, radius, mass, material, ma
         force[c, 0] = gx
         force[c, 1] = gy
         force[c, 2] = gz
-        if scatter:
-            # the operations of _add_flat for the sphere (body i: -force); a zero
-            # force adds nothing (the sums are never -0.0)
-            lx = cx - pos[i, 0]
-            ly = cy - pos[i, 1]
-            lz = cz - pos[i, 2]
-            hx = -1.0 * gx
-            hy = -1.0 * gy
-            hz = -1.0 * gz
-            out_f[i, 0] += hx
-            out_f[i, 1] += hy
-            out_f[i, 2] += hz
-            out_t[i, 0] += ly * hz - lz * hy
-            out_t[i, 1] += lz * hx - lx * hz
-            out_t[i, 2] += lx * hy - ly * hx
+        # the operations of _add_flat for the sphere (body i: -force); a zero
+        # force adds nothing (the sums are never -0.0)
+        lx = cx - pos[i, 0]
+        ly = cy - pos[i, 1]
+        lz = cz - pos[i, 2]
+        hx = -1.0 * gx
+        hy = -1.0 * gy
+        hz = -1.0 * gz
+        out_f[i, 0] += hx
+        out_f[i, 1] += hy
+        out_f[i, 2] += hz
+        out_t[i, 0] += ly * hz - lz * hy
+        out_t[i, 1] += lz * hx - lx * hz
+        out_t[i, 2] += lx * hy - ly * hx
 
 
 @kernel
@@ -500,7 +498,7 @@ def wall_forces_scatter(law, pos, vel, angvel, radius, mass, material, mats, wki
     """
     _wall_range(law, order, 0, order.shape[0], pos, vel, angvel, radius, mass, material, mats,
                 (wkind, wpoint, waxis, wradius, wlength, wvel, wmat), ci, cj, real, params, deltas, normal,
-                cpoint, fn_a, fs_el, force, dt, True, out_f, out_t)
+                cpoint, fn_a, fs_el, force, dt, out_f, out_t)
 
 
 @kernel

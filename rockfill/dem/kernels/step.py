@@ -82,7 +82,7 @@ def _slab_step(law, s, pos, vel, angvel, radius, mass, material, mats, ci, cj, r
                     out_t.reshape(out_t.size))
     wi, wj, wreal, wparams, wdelta, wnormal, wcpoint, wfn, wfs, wforce = wall_pairs
     _wall_range(law, wall_order, wall_starts[s + 1], wall_starts[s + 2], pos, vel, angvel, radius, mass, material,
-                mats, walls, wi, wj, wreal, wparams, wdelta, wnormal, wcpoint, wfn, wfs, wforce, dt, True, out_f,
+                mats, walls, wi, wj, wreal, wparams, wdelta, wnormal, wcpoint, wfn, wfs, wforce, dt, out_f,
                 out_t)
     if bonds is not None:
         _slab_bonds(s, bond_law, bonds, bond_clock, pos, vel, angvel, radius, dt, out_f, out_t)
