@@ -29,6 +29,9 @@ from rockfill.dem.laws.jcfpm import COHESIVE, FRICTIONAL, GONE, MODE_NAMES, SHEA
 from rockfill.dem.state import ContactView
 from rockfill.errors import InputError
 
+#: empty force sums: a bond kernel given them writes the bonds' rows only (never written, so shared)
+_NO_SUMS = np.empty((0, 3))
+
 
 @dataclass
 class BondList:
@@ -304,9 +307,8 @@ class Bonds:
         order, starts = self._sum_order(scene)
         rows = self._rows()
         # empty force arrays: the bonds' rows only, no sums onto the balls
-        nowhere = np.empty((0, 3))
         gone = KB.bond_forces_scatter(self.law, p.pos, p.vel, p.angvel, p.radius, *rows, scene.step_count,
-                                      scene.time, scene.dt, order[:starts[1]], nowhere, nowhere)
+                                      scene.time, scene.dt, order[:starts[1]], _NO_SUMS, _NO_SUMS)
         per_slab = np.zeros(starts.shape[0] - 2, np.int64)
         bonds = (scene._slab_label, order, starts, per_slab, *rows)
         return self.law, bonds, (scene.step_count, scene.time), int(gone)

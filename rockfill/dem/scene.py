@@ -515,14 +515,14 @@ class Scene:
         # bonds must see all contact forces first, or orientations are integrated
         if not (self._serial or self.track_orientation or any(k is not self.bonds for k in self.force_kernels)):
             self._slab_step(dt)
-            self._servo(dt)
         else:
             self._forces(dt)
-            self._servo(dt)
             # one thread: a serial kernel (a parallel launch costs ~20 µs even on one thread)
             step = leapfrog_serial if self._serial else leapfrog
             step(p.pos, p.vel, p.angvel, p.orient, p.force, p.torque, p.ext_force, p.mass, p.inertia, p.fixed,
                  self.gravity, self.damping, dt, self._ref_pos, self.track_orientation, integ, self._stage)
+        # the wall speeds for the next step, from this step's wall forces (the leapfrog reads neither)
+        self._servo(dt)
         # one kernel instead of five small NumPy temporaries (a few µs a step on small scenes)
         dw = move_walls(w.point, w.velocity, w.ref_point, dt) if w.kind.shape[0] else 0.0
         self.step_count += 1
