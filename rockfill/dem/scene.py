@@ -424,13 +424,13 @@ class Scene:
         rows = np.arange(self.particles.n, dtype=np.int64)
         self._members = KF.slab_order(label, rows, rows, self.slabs)
 
-    def _forces(self, dt):
+    def _forces(self, dt, keep=True):
         p, c, wc, w = self.particles, self.pairs, self.wall_pairs, self.wall_arrays
         if self._serial is None:
             self._serial = numba.get_num_threads() == 1
         order, starts = self._sum_order
         args = (self.law, p.pos, p.vel, p.angvel, p.radius, p.mass, p.material, self._mats, c.i, c.j, c.real,
-                c.params, c.delta, c.normal, c.cpoint, c.fn, c.fs_el, c.force, dt, order)
+                c.params, c.delta, c.normal, c.cpoint, c.fn, c.fs_el, c.force, dt, keep, order)
         if self._serial:
             KF.pair_forces_scatter(*args, p.force, p.torque)
         else:
@@ -456,7 +456,7 @@ class Scene:
                 self._wall_k = np.zeros(nw)
             KF.sum_wall_forces(wc.j, wc.real, wc.force, wc.fn, wc.delta, nw, w.force, self._wall_k)
 
-    def _slab_step(self, dt):
+    def _slab_step(self, dt, keep=True):
         """Forces and leapfrog in one parallel launch (:func:`~rockfill.dem.kernels.step.slab_steps`).
 
         For several threads, no force kernels but the bonds, no orientation: bit-identical
@@ -466,7 +466,7 @@ class Scene:
         p, c, wc, w = self.particles, self.pairs, self.wall_pairs, self.wall_arrays
         order, starts = self._sum_order
         KF.pair_forces_scatter(self.law, p.pos, p.vel, p.angvel, p.radius, p.mass, p.material, self._mats, c.i, c.j,
-                               c.real, c.params, c.delta, c.normal, c.cpoint, c.fn, c.fs_el, c.force, dt,
+                               c.real, c.params, c.delta, c.normal, c.cpoint, c.fn, c.fs_el, c.force, dt, keep,
                                order[:starts[1]], p.force, p.torque)
         ns = starts.shape[0] - 2
         if self._ke.shape[0] != p.n:
@@ -482,8 +482,8 @@ class Scene:
         bond_law, bonds, clock, gone = (self.bonds.slab_step_start(self) if self.force_kernels
                                         else (None, None, None, 0))
         slab_steps(self.law, p.pos, p.vel, p.angvel, p.radius, p.mass, p.material, self._mats, c.i, c.j, c.real,
-                   c.params, c.delta, c.normal, c.cpoint, c.fn, c.fs_el, c.force, order, starts, walls, wall_pairs,
-                   worder, wstarts, members, mstarts, p.force, p.torque, p.ext_force, p.inertia, p.fixed,
+                   c.params, c.delta, c.normal, c.cpoint, c.fn, c.fs_el, c.force, keep, order, starts, walls,
+                   wall_pairs, worder, wstarts, members, mstarts, p.force, p.torque, p.ext_force, p.inertia, p.fixed,
                    self.gravity, self.damping, dt, self._ref_pos, self._slab_stage, self._ke, self._slab_parts,
                    bond_law, bonds, clock)
         if bonds is not None:
@@ -505,7 +505,8 @@ class Scene:
             v = min(max(v, -s.max_speed), s.max_speed)
             w.velocity[k] = v * a
 
-    def _one_step(self):
+    def _one_step(self, keep=True):
+        """One step; ``keep=False`` leaves the contacts' ``fn``, ``cpoint``, ``force`` unwritten (see :meth:`run`)."""
         if self._need_rebuild:
             self._rebuild()
         dt = self.dt
@@ -514,9 +515,9 @@ class Scene:
         # one parallel launch for forces and leapfrog, unless a force kernel other than the
         # bonds must see all contact forces first, or orientations are integrated
         if not (self._serial or self.track_orientation or any(k is not self.bonds for k in self.force_kernels)):
-            self._slab_step(dt)
+            self._slab_step(dt, keep)
         else:
-            self._forces(dt)
+            self._forces(dt, keep)
             # one thread: a serial kernel (a parallel launch costs ~20 µs even on one thread)
             step = leapfrog_serial if self._serial else leapfrog
             step(p.pos, p.vel, p.angvel, p.orient, p.force, p.torque, p.ext_force, p.mass, p.inertia, p.fixed,
@@ -566,6 +567,11 @@ class Scene:
         atomically every that many steps; when the run becomes unstable the
         :class:`~rockfill.errors.SimulationError` names the step and the last good
         checkpoint, which is kept. Returns the number of steps done.
+
+        The contacts' normal force, contact point and total force (``contacts``) are stored
+        on the steps after which they can be read: the last one of the call, a recorder's
+        or a checkpoint's step, every step of an ``until`` run or of a scene with force
+        kernels other than its bonds. Whatever reads them sees the step just done.
         """
         if steps is None and until is None:
             raise InputError("give steps or until", source="Scene.run", field="steps")
@@ -586,11 +592,22 @@ class Scene:
         self._stage = leap_stage(numba.get_num_threads(), reuse=self._stage)
         if self._energy_scale < 0:
             self._need_rebuild = self._need_rebuild or self._sum_order is None
+        # The contacts' normal force, contact point and total force are outputs only (the
+        # dynamics read the overlap, normal and shear history): a step writes them only when
+        # something can look at them afterwards, i.e. the last step of the call, a recorder's
+        # or a checkpoint's step, every step of an `until` run or of a scene with force
+        # kernels other than the bonds. Seven fewer scattered stores per contact on the other
+        # steps (8-14 % of a one-thread step of the 10k random pack); what anyone reads is
+        # bit-identical, as the values stored are the same whichever steps store them.
+        always = until is not None or any(k is not self.bonds for k in self.force_kernels)
         try:
             while limit is None or done < limit:
                 if until is not None and until(self):
                     break
-                self._one_step()
+                nxt = self.step_count + 1
+                keep = (always or done + 1 == limit or any(nxt % r.every == 0 for r in self.recorders)
+                        or (checkpoint is not None and nxt % checkpoint_every == 0))
+                self._one_step(keep)
                 done += 1
                 if self.step_count % self.check_every == 0 or self._energy_scale < 0:
                     self._check_energy()

@@ -114,7 +114,11 @@ class ContactList:
         Total force on ``j`` [N]: ``fn * normal`` + shear force (viscous part included).
 
     Rebuilds carry only the history (``real``, ``params``, ``normal``, ``fs_el``) to the new
-    list; the other fields are recomputed by the force step that follows at once.
+    list; the other fields are recomputed by the force step that follows at once. ``fn``,
+    ``cpoint`` and ``force`` are outputs that no step reads: :meth:`Scene.run
+    <rockfill.dem.scene.Scene.run>` writes them on the steps after which they can be read
+    (the last of each call, recorders, checkpoints, ``until``), so after a call, and in a
+    recorder, they are those of the step just done; rows that do not touch hold zeros.
     """
 
     i: np.ndarray

@@ -79,6 +79,7 @@ def _pair_reference(law, pos, vel, w, rad, mass, mat, mats, ci, cj, real, params
                 fn_a[c] = 0.0
                 fs[c, :] = 0.0
                 force[c, :] = 0.0
+                cpoint[c, :] = 0.0
             continue
         dist = math.sqrt(d2)
         delta = rs - dist
@@ -202,7 +203,7 @@ def test_chunked_pair_loop_bit_identical_to_one_pass(law, levers):
         for step in range(4):  # contacts open and close, history rotates and slips
             p = pos + step * 2e-4 * vel
             KF.pair_forces_scatter(law, p, vel, w, rad, mass, mat, mats, c.i, c.j, c.real, c.params, c.delta,
-                                   c.normal, c.cpoint, c.fn, c.fs_el, c.force, 1e-4, np.arange(c.m), fa, ta)
+                                   c.normal, c.cpoint, c.fn, c.fs_el, c.force, 1e-4, True, np.arange(c.m), fa, ta)
             _pair_reference(law, p, vel, w, rad, mass, mat, mats, ref.i, ref.j, ref.real, ref.params, ref.delta,
                             ref.normal, ref.cpoint, ref.fn, ref.fs_el, ref.force, 1e-4, fb, tb, levers)
     finally:

@@ -25,10 +25,10 @@ def _setup(seed=3, n=1500):
     return rng, pos, rad, c, mats
 
 
-def _call_scatter(law, pos, vel, w, rad, mass, c, mats, dt, f, t, order=None):
+def _call_scatter(law, pos, vel, w, rad, mass, c, mats, dt, f, t, order=None, keep=True):
     order = np.arange(c.m) if order is None else order
     KF.pair_forces_scatter(law, pos, vel, w, rad, mass, np.zeros(len(rad), np.int64), mats, c.i, c.j, c.real,
-                           c.params, c.delta, c.normal, c.cpoint, c.fn, c.fs_el, c.force, dt, order, f, t)
+                           c.params, c.delta, c.normal, c.cpoint, c.fn, c.fs_el, c.force, dt, keep, order, f, t)
 
 
 def test_fresh_contacts_match_numpy_reference():
@@ -98,7 +98,7 @@ def test_slab_kernel_bit_identical_to_serial_with_history(threads, nslab):
             numba.set_num_threads(min(threads, numba.config.NUMBA_NUM_THREADS))
             _call_scatter(law, p, vel, w, rad, mass, c, mats, 1e-5, fb, tb, order[:starts[1]])
             KF.pair_forces_slabs(law, p, vel, w, rad, mass, np.zeros(n, np.int64), mats, c.i, c.j, c.real,
-                                 c.params, c.delta, c.normal, c.cpoint, c.fn, c.fs_el, c.force, 1e-5, order, starts,
+                                 c.params, c.delta, c.normal, c.cpoint, c.fn, c.fs_el, c.force, 1e-5, True, order, starts,
                                  fb, tb)
     finally:
         numba.set_num_threads(old)
@@ -111,3 +111,41 @@ def test_slab_kernel_bit_identical_to_serial_with_history(threads, nslab):
     # another order changes the sums by round-off only
     scale = np.abs(fr).max()
     np.testing.assert_allclose(fb, fr, rtol=0, atol=1e-13 * scale)
+
+
+def test_steps_that_do_not_keep_outputs_change_nothing_else():
+    # keep=False skips the stores of fn, cpoint and force (outputs only); the dynamics, the
+    # history and the sums must not notice, and the next kept step writes what an
+    # all-kept run has; rows that stop touching are cleared on any step
+    rng, pos, rad, c, mats = _setup(seed=7)
+    n = len(rad)
+    vel = rng.normal(0, 0.05, (n, 3))
+    w = rng.normal(0, 5.0, (n, 3))
+    mass = 2600 * 4 / 3 * np.pi * rad ** 3
+    law = LinearLaw(beta_n=0.05, beta_s=0.05)
+    a = ContactList(**{k: v.copy() for k, v in c.arrays().items()})
+    fa, ta, fb, tb = (np.zeros((n, 3)) for _ in range(4))
+    old = numba.get_num_threads()
+    numba.set_num_threads(1)
+    try:
+        for step in range(4):
+            p = pos + step * 2e-4 * vel
+            keep = step == 3
+            _call_scatter(law, p, vel, w, rad, mass, a, mats, 1e-4, fa, ta)
+            before = {k: getattr(c, k).copy() for k in ("fn", "cpoint", "force")}
+            _call_scatter(law, p, vel, w, rad, mass, c, mats, 1e-4, fb, tb, keep=keep)
+            assert fa.tobytes() == fb.tobytes() and ta.tobytes() == tb.tobytes()
+            for k in ("real", "params", "delta", "normal", "fs_el"):
+                assert getattr(a, k).tobytes() == getattr(c, k).tobytes(), k
+            if not keep:
+                # touching rows keep their old outputs, rows that stopped touching hold zeros
+                on = c.real == 1
+                for k, v in before.items():
+                    assert np.array_equal(getattr(c, k)[on], v[on]), k
+                    assert not getattr(c, k)[~on].any(), k
+                assert step == 0 or np.any(a.force[on] != c.force[on])
+    finally:
+        numba.set_num_threads(old)
+    assert 0 < c.real.mean() < 1 and np.any(c.fs_el != 0)
+    for k in ("fn", "cpoint", "force"):
+        assert getattr(a, k).tobytes() == getattr(c, k).tobytes(), k

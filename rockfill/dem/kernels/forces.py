@@ -2,7 +2,10 @@
 
 Every loop writes per-contact results (normal, contact point, normal and shear force,
 total force on ``j``) into the contact arrays and adds each contact's force and torques to
-its two spheres at once (scatter). On several threads the spheres are cut into slabs, one
+its two spheres at once (scatter). The sphere–sphere loops take a flag ``keep``: with
+``keep=False`` they skip the stores of the outputs that no later step reads (normal force,
+contact point, total force), which the scene does on the steps after which nobody can look
+at them (:meth:`rockfill.dem.scene.Scene.run`). On several threads the spheres are cut into slabs, one
 per thread (:func:`slab_labels`, :func:`slab_order`): the contacts that join two slabs are
 summed first on one thread, then every slab in parallel, each thread writing only its own
 spheres' rows. Every sphere receives its contacts in the same order on any thread count,
@@ -95,7 +98,7 @@ PAIR_SCRATCH = (_PG + _PK) * PAIR_CHUNK
 
 @inline
 def _pair_range(law, order, lo, hi, idx, pos, vel, angvel, radius, mass, material, mats, ci, cj, real, params,
-                deltas, normal, cpoint, fn_a, fs_el, force, dt, out_f, out_t, scr):
+                deltas, normal, cpoint, fn_a, fs_el, force, dt, keep, out_f, out_t, scr):
     """Sphere–sphere candidates ``order[lo:hi]`` (flat arrays): select the touching ones, then their forces.
 
     The force pass runs in chunks of :data:`PAIR_CHUNK` selected candidates and three
@@ -106,6 +109,11 @@ def _pair_range(law, order, lo, hi, idx, pos, vel, angvel, radius, mass, materia
     contact in order, the law, the stores and the scatter. The same operations per
     contact as one pass (the rotation of the history of a new contact is computed and
     dropped by a select), so results are bit-identical to it.
+
+    ``keep``: store the outputs ``fn_a``, ``cpoint``, ``force`` of the touching contacts
+    (False: leave them as they were; seven scattered stores less per contact, 8-14 % of a
+    one-thread step of the 10k random pack). Candidates that stopped touching are cleared
+    either way, so a row that does not touch always holds zeros.
 
     The loops are inside the helper, so the ~20 arrays are handed over once per block: a
     per-contact call of an inlined helper with array arguments pays reference counting at
@@ -150,12 +158,14 @@ def _pair_range(law, order, lo, hi, idx, pos, vel, angvel, radius, mass, materia
             c3 = _U3 * c
             c4 = _U4 * c
             if g[K0 + q] >= 0.0:
+                # always, kept or not: a row that does not touch holds zeros, whichever steps kept
                 real[c] = 0
                 deltas[c] = 0.0
                 fn_a[c] = 0.0
                 for a in range(3):
                     fs_el[c3 + _U(a)] = 0.0
                     force[c3 + _U(a)] = 0.0
+                    cpoint[c3 + _U(a)] = 0.0
                 continue
             delta = g[K0 + q + W]
             nx = g[K0 + q + _U(2) * W]
@@ -189,9 +199,6 @@ def _pair_range(law, order, lo, hi, idx, pos, vel, angvel, radius, mass, materia
             cx = g[K0 + q + _U(12) * W]
             cy = g[K0 + q + _U(13) * W]
             cz = g[K0 + q + _U(14) * W]
-            cpoint[c3] = cx
-            cpoint[c3 + _U1] = cy
-            cpoint[c3 + _U2] = cz
             fn, fex, fey, fez, ftx, fty, ftz = law_force(
                 law, params[c4], params[c4 + _U1], params[c4 + _U2], params[c4 + _U3], delta, vn,
                 vtx, vty, vtz, vtx * dt, vty * dt, vtz * dt, fx0, fy0, fz0)
@@ -199,16 +206,20 @@ def _pair_range(law, order, lo, hi, idx, pos, vel, angvel, radius, mass, materia
             normal[c3] = nx
             normal[c3 + _U1] = ny
             normal[c3 + _U2] = nz
-            fn_a[c] = fn
             fs_el[c3] = fex
             fs_el[c3 + _U1] = fey
             fs_el[c3 + _U2] = fez
             gx = fn * nx + ftx
             gy = fn * ny + fty
             gz = fn * nz + ftz
-            force[c3] = gx
-            force[c3 + _U1] = gy
-            force[c3 + _U2] = gz
+            if keep:
+                fn_a[c] = fn
+                cpoint[c3] = cx
+                cpoint[c3 + _U1] = cy
+                cpoint[c3 + _U2] = cz
+                force[c3] = gx
+                force[c3 + _U1] = gy
+                force[c3 + _U2] = gz
             i = _U3 * _U(ci[c])
             j = _U3 * _U(cj[c])
             if law_lever_torque(law):
@@ -266,13 +277,14 @@ def _add_lever(i, j, fx, fy, fz, nx, ny, nz, li, lj, out_f, out_t):
 
 @kernel
 def pair_forces_scatter(law, pos, vel, angvel, radius, mass, material, mats, ci, cj, real, params,
-                        deltas, normal, cpoint, fn_a, fs_el, force, dt, order, out_f, out_t):
+                        deltas, normal, cpoint, fn_a, fs_el, force, dt, keep, order, out_f, out_t):
     """Sphere–sphere contact forces (ScGeom + law) summed onto the spheres, one thread.
 
     Overwrites ``out_f``, ``out_t`` with the sums over the candidates in the order
     ``order`` (a permutation of the contacts, see :func:`slab_order`). Relative velocity
     as YADE's ``avoidGranularRatcheting``: ``v = α(v_j - v_i) + ω_j × (-R_j n) - ω_i × (R_i n)``,
-    ``α = (R_i+R_j)/|x_j - x_i|``. A serial kernel: a ``prange`` launch costs ~20 µs of
+    ``α = (R_i+R_j)/|x_j - x_i|``. ``keep``: also store the outputs ``fn_a``, ``cpoint``
+    and ``force`` (see :func:`_pair_range`). A serial kernel: a ``prange`` launch costs ~20 µs of
     CPU with the workqueue layer even on one thread; the per-contact loop sits inside
     :func:`_pair_range`, so it pays no reference counting.
     """
@@ -280,12 +292,12 @@ def pair_forces_scatter(law, pos, vel, angvel, radius, mass, material, mats, ci,
     # int64 bounds, as the slab kernel passes: one compilation of the body for both
     _pairs_in_order(law, order, np.int64(0), order.shape[0], _flat(pos), _flat(vel), _flat(angvel), radius, mass,
                     material, mats, ci, cj, real, _flat(params), deltas, _flat(normal), _flat(cpoint), fn_a,
-                    _flat(fs_el), _flat(force), dt, _flat(out_f), _flat(out_t))
+                    _flat(fs_el), _flat(force), dt, keep, _flat(out_f), _flat(out_t))
 
 
 @shared
 def _pairs_in_order(law, order, lo, hi, pos_, vel_, ang_, radius, mass, material, mats, ci, cj, real, par_, deltas,
-                    nor_, cpt_, fn_a, fs_, frc_, dt, of_, ot_):
+                    nor_, cpt_, fn_a, fs_, frc_, dt, keep, of_, ot_):
     """Candidates ``order[lo:hi]`` (flat arrays), their forces summed onto ``of_``, ``ot_`` in that order.
 
     The body of both :func:`pair_forces_scatter` and :func:`pair_forces_slabs` (one call per
@@ -296,7 +308,7 @@ def _pairs_in_order(law, order, lo, hi, pos_, vel_, ang_, radius, mass, material
     scr = np.empty(PAIR_SCRATCH)
     for b in range(lo, hi, PAIR_BLOCK):
         _pair_range(law, order, b, min(hi, b + PAIR_BLOCK), idx, pos_, vel_, ang_, radius, mass, material, mats,
-                    ci, cj, real, par_, deltas, nor_, cpt_, fn_a, fs_, frc_, dt, of_, ot_, scr)
+                    ci, cj, real, par_, deltas, nor_, cpt_, fn_a, fs_, frc_, dt, keep, of_, ot_, scr)
 
 
 @kernel
@@ -310,7 +322,7 @@ def _zero(out_f, out_t):
 
 @pkernel
 def pair_forces_slabs(law, pos, vel, angvel, radius, mass, material, mats, ci, cj, real, params,
-                      deltas, normal, cpoint, fn_a, fs_el, force, dt, order, starts, out_f, out_t):
+                      deltas, normal, cpoint, fn_a, fs_el, force, dt, keep, order, starts, out_f, out_t):
     """Add the forces of the contacts inside each slab to ``out_f``, ``out_t``: one slab per thread.
 
     ``order`` lists the contacts that join two slabs first (``order[starts[0]:starts[1]]``),
@@ -337,7 +349,7 @@ def pair_forces_slabs(law, pos, vel, angvel, radius, mass, material, mats, ci, c
     ot_ = _flat(out_t)
     for s in prange(starts.shape[0] - 2):
         _pairs_in_order(law, order, starts[s + 1], starts[s + 2], pos_, vel_, ang_, radius, mass, material, mats,
-                        ci, cj, real, par_, deltas, nor_, cpt_, fn_a, fs_, frc_, dt, of_, ot_)
+                        ci, cj, real, par_, deltas, nor_, cpt_, fn_a, fs_, frc_, dt, keep, of_, ot_)
 
 
 def slab_labels(pos, nslab):

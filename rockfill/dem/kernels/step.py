@@ -34,9 +34,9 @@ from rockfill.dem.kernels.integrate import _leap_range_staged
 
 @pkernel
 def slab_steps(law, pos, vel, angvel, radius, mass, material, mats, ci, cj, real, params, deltas, normal, cpoint,
-               fn_a, fs_el, force, order, starts, walls, wall_pairs, wall_order, wall_starts, members, member_starts,
-               out_f, out_t, ext_force, inertia, fixed, gravity, damping, dt, ref_pos, stage, ke, parts, bond_law,
-               bonds, bond_clock):
+               fn_a, fs_el, force, keep, order, starts, walls, wall_pairs, wall_order, wall_starts, members,
+               member_starts, out_f, out_t, ext_force, inertia, fixed, gravity, damping, dt, ref_pos, stage, ke, parts,
+               bond_law, bonds, bond_clock):
     """Slab ``s`` on one thread: its contacts, its wall contacts, its bonds, then the leapfrog of its spheres.
 
     Call after :func:`~rockfill.dem.kernels.forces.pair_forces_scatter` has zeroed
@@ -64,21 +64,21 @@ def slab_steps(law, pos, vel, angvel, radius, mass, material, mats, ci, cj, real
     for s in prange(starts.shape[0] - 2):
         # an int64 slab index (prange's is unsigned): the body is compiled once
         _slab_step(law, np.int64(s), pos, vel, angvel, radius, mass, material, mats, ci, cj, real, params, deltas,
-                   normal, cpoint, fn_a, fs_el, force, order, starts, walls, wall_pairs, wall_order, wall_starts,
+                   normal, cpoint, fn_a, fs_el, force, keep, order, starts, walls, wall_pairs, wall_order, wall_starts,
                    members, member_starts, out_f, out_t, ext_force, inertia, fixed, gravity, damping, dt, ref_pos,
                    stage[s], ke, parts, bond_law, bonds, bond_clock)
 
 
 @shared
 def _slab_step(law, s, pos, vel, angvel, radius, mass, material, mats, ci, cj, real, params, deltas, normal, cpoint,
-               fn_a, fs_el, force, order, starts, walls, wall_pairs, wall_order, wall_starts, members, member_starts,
-               out_f, out_t, ext_force, inertia, fixed, gravity, damping, dt, ref_pos, row, ke, parts, bond_law, bonds,
-               bond_clock):
+               fn_a, fs_el, force, keep, order, starts, walls, wall_pairs, wall_order, wall_starts, members,
+               member_starts, out_f, out_t, ext_force, inertia, fixed, gravity, damping, dt, ref_pos, row, ke, parts,
+               bond_law, bonds, bond_clock):
     """The body of :func:`slab_steps` for slab ``s`` (compiled once, not inlined into the ``prange``)."""
     _pairs_in_order(law, order, starts[s + 1], starts[s + 2], pos.reshape(pos.size), vel.reshape(vel.size),
                     angvel.reshape(angvel.size), radius, mass, material, mats, ci, cj, real,
                     params.reshape(params.size), deltas, normal.reshape(normal.size), cpoint.reshape(cpoint.size),
-                    fn_a, fs_el.reshape(fs_el.size), force.reshape(force.size), dt, out_f.reshape(out_f.size),
+                    fn_a, fs_el.reshape(fs_el.size), force.reshape(force.size), dt, keep, out_f.reshape(out_f.size),
                     out_t.reshape(out_t.size))
     wi, wj, wreal, wparams, wdelta, wnormal, wcpoint, wfn, wfs, wforce = wall_pairs
     _wall_range(law, wall_order, wall_starts[s + 1], wall_starts[s + 2], pos, vel, angvel, radius, mass, material,
