@@ -6,7 +6,7 @@
 Each law runs in its own process (the peak resident size, ``ru_maxrss``, only grows): it
 compiles the kernels on a 1000-sphere scene first, notes the resident size, then builds the
 scene of ``benchmarks/engine_throughput.py`` (a jittered FCC lattice in a box of planes whose
-top plane moves down, rows in Morton order) and runs ``--steps`` steps. Prints the peak
+top plane moves down, rows sorted in layers) and runs ``--steps`` steps. Prints the peak
 resident size of the process, the part above the compiled warm-up (the scene's own arrays:
 spheres, contact list and its tangential history, cell grid) and that part per sphere and per
 contact. The issue's target: 1 million spheres in a dense pack fit in 2 GB.

@@ -22,8 +22,10 @@ Two scenes (``--scenes``), each in a box of planes whose top plane moves down:
   compaction) to porosity 0.38, ≈2.9 contacts per sphere; built once per seed and cached
   in ``$TMPDIR/rockfill-bench/`` so that rockfill and YADE load the same spheres.
 
-Rows are put in Morton order (``Scene.sort_spatially``) before the run, for both codes
-(``--no-sort`` keeps the packs' order: the random pack's rows are in random order).
+Rows are sorted by ``Scene.sort_spatially`` before the run, for both codes: in layers of
+cells one diameter wide by default, ``--order morton`` along a Morton curve, ``--order none``
+(or ``--no-sort``) in the packs' order (the FCC pack's is its lattice order, the random
+pack's is random).
 
 With YADE (``yade`` on PATH) the same spheres, walls, law and time step run in
 ``yade -n -x`` and the ratios are printed (contact updates per wall-clock second and per
@@ -165,8 +167,8 @@ def random_pack(n_target, seed=0, r_mean=0.001, spread=0.2, porosity=0.38, frict
 SKIN_FACTOR = dict(fcc=0.3, random=0.3)
 
 
-def build_scene(law_name, n, threads, scene="fcc", skin_factor=None, sort=True):
-    """Benchmark scene; with ``sort`` the rows follow a Morton curve (``Scene.sort_spatially``).
+def build_scene(law_name, n, threads, scene="fcc", skin_factor=None, sort="layers"):
+    """Benchmark scene, its rows sorted by ``Scene.sort_spatially(sort)`` unless ``sort`` is false.
 
     Returns ``scene, pos, rad, lo, hi`` with ``pos``, ``rad`` in the scene's row order, so
     that YADE gets its bodies in the same order.
@@ -185,7 +187,7 @@ def build_scene(law_name, n, threads, scene="fcc", skin_factor=None, sort=True):
               skin_factor=skin_factor or SKIN_FACTOR[scene])
     s.add_spheres(pos, rad)
     if sort:
-        perm = s.sort_spatially()
+        perm = s.sort_spatially(sort if isinstance(sort, str) else "layers")
         pos, rad = pos[perm], rad[perm]
     for k in range(3):
         e = np.eye(3)[k]
@@ -194,7 +196,7 @@ def build_scene(law_name, n, threads, scene="fcc", skin_factor=None, sort=True):
     return s, pos, rad, lo, hi
 
 
-def time_rockfill(law_name, n, threads, steps, repeat=1, scene="fcc", sort=True):
+def time_rockfill(law_name, n, threads, steps, repeat=1, scene="fcc", sort="layers"):
     s, *_ = build_scene(law_name, n, threads, scene, sort=sort)
     s.run(20)  # compile / warm up, first list build
     b0 = s.detector.builds
@@ -259,7 +261,7 @@ sys.stdout.flush()
 """
 
 
-def time_yade(law_name, n, threads, steps, skin, dt, repeat=1, scene="fcc", sort=True):
+def time_yade(law_name, n, threads, steps, skin, dt, repeat=1, scene="fcc", sort="layers"):
     exe = shutil.which("yade")
     if exe is None:
         return None
@@ -288,15 +290,15 @@ def time_yade(law_name, n, threads, steps, skin, dt, repeat=1, scene="fcc", sort
 
 def measure_round(a, law, n, thr, steps, scene):
     """One round: rockfill, then YADE (unless ``--no-yade``), then LAMMPS (``--lammps``, one thread)."""
-    out = {"rockfill": time_rockfill(law, n, thr, steps, a.repeat, scene, not a.no_sort)}
+    out = {"rockfill": time_rockfill(law, n, thr, steps, a.repeat, scene, a.sort)}
     r = out["rockfill"]
     use_lammps = a.lammps and thr == 1
     if a.no_yade and not use_lammps:
         return out
     # the skin and the spheres in the scene's row order, for the other codes
-    s, pos, rad, lo, hi = build_scene(law, n, thr, scene, sort=not a.no_sort)
+    s, pos, rad, lo, hi = build_scene(law, n, thr, scene, sort=a.sort)
     if not a.no_yade:
-        out["yade"] = time_yade(law, n, thr, max(50, steps // 5), s.skin, r["dt"], a.repeat, scene, not a.no_sort)
+        out["yade"] = time_yade(law, n, thr, max(50, steps // 5), s.skin, r["dt"], a.repeat, scene, a.sort)
     if use_lammps:
         from lammps_granular import time_lammps
 
@@ -343,9 +345,11 @@ def main(argv=None):
                          "machine whose speed drifts, so that every code meets its fast spells)")
     ap.add_argument("--scenes", default="fcc,random", help="fcc (jittered lattice), random (porosity 0.38)")
     ap.add_argument("--random-big", action="store_true", help="build the random pack for N > 50 000 too")
-    ap.add_argument("--no-sort", action="store_true",
-                    help="keep the packs' row order (default: Morton order, Scene.sort_spatially, for both codes)")
+    ap.add_argument("--order", choices=("layers", "morton", "none"), default="layers",
+                    help="row order of the spheres, for both codes (Scene.sort_spatially; none: the packs' order)")
+    ap.add_argument("--no-sort", action="store_true", help="the same as --order none")
     a = ap.parse_args(argv)
+    a.sort = False if (a.no_sort or a.order == "none") else a.order
     if a.lammps:
         sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
         from lammps_granular import lammps_available
@@ -362,7 +366,7 @@ def main(argv=None):
     import numba
 
     print(f"rockfill DEM throughput: N≈{n}, {steps} steps, numba {numba.__version__}, {os.cpu_count()} CPUs, "
-          f"load average {os.getloadavg()[0]:.2f}, rows {'as built' if a.no_sort else 'in Morton order'}")
+          f"load average {os.getloadavg()[0]:.2f}, rows {'as built' if not a.sort else f'in {a.sort} order'}")
     print("contacts: sphere-sphere + sphere-wall (YADE's real interactions); M/s: million contact updates per "
           "wall-clock second; M/CPU-s: per process CPU second")
     head = (f"{'scene':6} {'engine':8} {'law':7} {'thr':>3} {'contacts':>9} {'steps/s':>9} {'Mpart-st/s':>10} "

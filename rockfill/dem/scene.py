@@ -52,6 +52,31 @@ def morton_order(pos: np.ndarray) -> np.ndarray:
     return np.argsort(key, kind="stable").astype(np.int64)
 
 
+def layer_order(pos: np.ndarray, cell: float) -> np.ndarray:
+    """Row order of points by cells of size ``cell``, lexicographic, the longest axis slowest, ``(n,)`` int64.
+
+    Points within ``cell`` of each other get rows at most about two layers of cells apart
+    (a layer: the cells at one position along the longest axis), so a loop over contacts in
+    row order reads the spheres' rows in a window of bounded size that stays in cache. A
+    space-filling curve (:func:`morton_order`) puts most neighbours closer but a tenth of
+    them tens of thousands of rows away: steps of the 100k FCC pack 24 against 28-29 ms
+    (one thread), as fast or faster on the 10k random pack. Points in one cell keep their
+    order. The slowest axis is the one :func:`~rockfill.dem.kernels.forces.slab_labels` cuts,
+    so each thread's spheres are one range of rows but for the layer a cut crosses.
+    """
+    pos = np.asarray(pos, dtype=float)
+    if pos.shape[0] == 0:
+        return np.zeros(0, np.int64)
+    lo = pos.min(axis=0)
+    span = pos.max(axis=0) - lo
+    h = max(float(cell), float(span.max()) / 2.0 ** 20, 1e-300)  # the key fits in 63 bits
+    q = np.floor((pos - lo) / h).astype(np.int64)
+    ext = q.max(axis=0) + 1
+    ax = np.argsort(-span, kind="stable")
+    key = (q[:, ax[0]] * ext[ax[1]] + q[:, ax[1]]) * ext[ax[2]] + q[:, ax[2]]
+    return np.argsort(key, kind="stable").astype(np.int64)
+
+
 def _num(v, src, name, *, positive=False, nonneg=False):
     if not isinstance(v, (int, float, np.integer, np.floating)) or not math.isfinite(v):
         raise InputError("must be a finite number", source=src, field=name, value=v)
@@ -255,11 +280,13 @@ class Scene:
         self.wall_pairs = remap_contacts(self.wall_pairs, old_to_new, False)
         self._bodies_changed()
 
-    def sort_spatially(self) -> np.ndarray:
-        """Reorder the spheres' rows along a Morton (Z-order) curve of their positions.
+    def sort_spatially(self, order: str = "layers") -> np.ndarray:
+        """Reorder the spheres' rows so that spheres close in space get close rows.
 
-        Spheres close in space get close rows, so the force loops, the bond loop and the
-        integrator walk memory in order instead of jumping (LAMMPS's ``atom_modify sort``).
+        ``order="layers"`` (default): by cells one median diameter wide, lexicographic with
+        the longest axis slowest (:func:`layer_order`); ``"morton"``: along a Morton (Z-order)
+        curve (:func:`morton_order`). The force loops, the bond loop and the integrator then
+        walk memory in order instead of jumping (LAMMPS's ``atom_modify sort``).
         Contact histories and bonds follow their spheres (:func:`remap_contacts`,
         :meth:`Bonds.permute`); ``particles.ids`` keep their values. Results of a run
         differ from the unsorted scene's by round-off only (sums run in another order).
@@ -277,14 +304,20 @@ class Scene:
         Explicit, not done by the engine at its rebuilds: the breakage processor, the
         agglomerate builders, the recorders and the measurements address spheres by row.
         Measured (1 thread, CPU time, shared machine): the pair kernel of the 10k random pack
-        (rows in random order) 1370 -> 1161 µs a step, the whole step +6-8 %; no gain
-        where rows are already in lattice order (the FCC pack, the Table IV.3 agglomerate).
+        (rows in random order) 1370 -> 1161 µs a step with the Morton order, the whole step
+        +6-8 %; no gain where rows are already in lattice order (the 10k FCC pack, the Table
+        IV.3 agglomerate). At 100k spheres the Morton order's far neighbours cost 13-17 % of a
+        step against the layers (FCC pack, which are its lattice order).
         """
+        if order not in ("layers", "morton"):
+            raise InputError("unknown row order", source="Scene.sort_spatially", field="order", value=order,
+                             allowed="layers, morton")
         p = self.particles
         n = p.n
         if n == 0:
             return np.zeros(0, np.int64)
-        perm = morton_order(p.pos)
+        perm = (layer_order(p.pos, 2.0 * float(np.median(p.radius))) if order == "layers"
+                else morton_order(p.pos))
         old_to_new = np.empty(n, np.int64)
         old_to_new[perm] = np.arange(n)
         p.take(perm)

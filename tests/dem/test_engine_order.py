@@ -7,8 +7,9 @@ import pytest
 from rockfill.dem import LinearLaw, Material, Scene, plane
 from rockfill.dem.bonds import attach_bonds
 from rockfill.dem.laws.jcfpm import JCFPMLaw
-from rockfill.dem.scene import morton_order
+from rockfill.dem.scene import layer_order, morton_order
 from rockfill.dem.testing import box_walls, lattice_spheres
+from rockfill.errors import InputError
 
 
 def bonded_cube(threads, sort=False):
@@ -49,6 +50,31 @@ def test_morton_order_is_a_permutation_that_groups_neighbours():
     step = np.linalg.norm(np.diff(pos[perm], axis=0), axis=1).mean()
     assert step < 0.1
     assert morton_order(np.zeros((3, 3))).tolist() == [0, 1, 2]  # all at one point: kept in order
+
+
+def test_layer_order_keeps_every_pair_of_neighbours_within_two_layers():
+    rng = np.random.default_rng(1)
+    pos = rng.uniform(0, 1, (6000, 3)) * [1.0, 2.0, 0.5]  # y longest, then x, then z
+    h = 0.05
+    perm = layer_order(pos, h)
+    assert np.array_equal(np.sort(perm), np.arange(6000))
+    q = pos[perm]
+    # rows run through y layers, x rows inside them, z inside a row of cells
+    key = np.floor((q - pos.min(0)) / h).astype(int)
+    assert np.all(np.diff(key[:, 1]) >= 0)
+    lay = key[:, 1]
+    same = np.diff(lay) == 0
+    assert np.all(np.diff(key[:, 0])[same] >= 0)
+    # any two points closer than h lie at most two layers apart in rows: their row distance
+    # is bounded by the points of three layers, against a random order's ~N
+    rank = np.empty(6000, int)
+    rank[perm] = np.arange(6000)
+    d = np.linalg.norm(pos[:, None] - pos[None], axis=2)
+    i, j = np.nonzero(np.triu(d < h, 1))
+    per_layer = np.bincount(lay).max()
+    assert i.size > 1000 and np.abs(rank[i] - rank[j]).max() <= 3 * per_layer < 6000 / 5
+    assert layer_order(np.zeros((3, 3)), h).tolist() == [0, 1, 2]
+    assert layer_order(np.zeros((0, 3)), h).shape == (0,)
 
 
 def test_sort_spatially_moves_rows_keeps_ids_and_bonds():
@@ -92,12 +118,15 @@ def test_sorted_scene_runs_as_the_unsorted_one():
     np.testing.assert_allclose(b.wall_forces, a.wall_forces, rtol=1e-6)
 
 
-def test_sort_spatially_before_the_first_step_of_a_box():
+@pytest.mark.parametrize("order", ["layers", "morton"])
+def test_sort_spatially_before_the_first_step_of_a_box(order):
     pos, rad = lattice_spheres(5, 0.01, 0.0051, 0.02, seed=8)
     s = Scene([Material(1e7, 0.3, 2600.0, friction_angle=0.5)], gravity=(0, 0, -9.81), damping=0.2)
     s.add_spheres(pos[::-1], rad[::-1])
     box_walls(s, 0.05)
-    perm = s.sort_spatially()
+    with pytest.raises(InputError, match="order"):
+        s.sort_spatially("hilbert")
+    perm = s.sort_spatially(order)
     assert np.array_equal(s.particles.ids, perm)
     s.run(200)
     assert s.contacts.fn.size > 50 and np.all(np.isfinite(s.particles.pos))
