@@ -638,16 +638,15 @@ class Scene:
                 if until is not None and until(self):
                     break
                 nxt = self.step_count + 1
-                keep = (always or done + 1 == limit or any(nxt % r.every == 0 for r in self.recorders)
-                        or (checkpoint is not None and nxt % checkpoint_every == 0))
-                self._one_step(keep)
+                due = [r for r in self.recorders if nxt % r.every == 0]
+                ckpt_due = checkpoint is not None and nxt % checkpoint_every == 0
+                self._one_step(always or done + 1 == limit or bool(due) or ckpt_due)
                 done += 1
                 if self.step_count % self.check_every == 0 or self._energy_scale < 0:
                     self._check_energy()
-                for r in self.recorders:
-                    if self.step_count % r.every == 0:
-                        r(self)
-                if checkpoint is not None and self.step_count % checkpoint_every == 0:
+                for r in due:
+                    r(self)
+                if ckpt_due:
                     self._check_energy()
                     from rockfill.dem.io.checkpoint import save_checkpoint
 
