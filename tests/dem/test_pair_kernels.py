@@ -25,6 +25,16 @@ def _setup(seed=3, n=1500):
     return rng, pos, rad, c, mats
 
 
+def _moving(seed, speed):
+    # the cloud of _setup with random velocities and spins, and the spheres' masses
+    rng, pos, rad, c, mats = _setup(seed=seed)
+    n = len(rad)
+    vel = rng.normal(0, speed, (n, 3))
+    w = rng.normal(0, 5.0, (n, 3))
+    mass = 2600 * 4 / 3 * np.pi * rad ** 3
+    return n, pos, rad, c, mats, vel, w, mass
+
+
 def _call_scatter(law, pos, vel, w, rad, mass, c, mats, dt, f, t, order=None, keep=True):
     order = np.arange(c.m) if order is None else order
     KF.pair_forces_scatter(law, pos, vel, w, rad, mass, np.zeros(len(rad), np.int64), mats, c.i, c.j, c.real,
@@ -74,11 +84,7 @@ def test_fresh_contacts_match_numpy_reference():
 
 @pytest.mark.parametrize("threads,nslab", [(1, 2), (2, 2), (2, 3)])
 def test_slab_kernel_bit_identical_to_serial_with_history(threads, nslab):
-    rng, pos, rad, c, mats = _setup(seed=5)
-    n = len(rad)
-    vel = rng.normal(0, 0.02, (n, 3))
-    w = rng.normal(0, 5.0, (n, 3))
-    mass = 2600 * 4 / 3 * np.pi * rad ** 3
+    n, pos, rad, c, mats, vel, w, mass = _moving(5, 0.02)
     law = LinearLaw(beta_n=0.1, beta_s=0.1)
     order, starts = KF.slab_order(KF.slab_labels(pos, nslab), c.i, c.j, nslab)
     # a permutation: joining contacts first, then each slab's, each group in contact order
@@ -117,11 +123,7 @@ def test_steps_that_do_not_keep_outputs_change_nothing_else():
     # keep=False skips the stores of fn, cpoint and force (outputs only); the dynamics, the
     # history and the sums must not notice, and the next kept step writes what an
     # all-kept run has; rows that stop touching are cleared on any step
-    rng, pos, rad, c, mats = _setup(seed=7)
-    n = len(rad)
-    vel = rng.normal(0, 0.05, (n, 3))
-    w = rng.normal(0, 5.0, (n, 3))
-    mass = 2600 * 4 / 3 * np.pi * rad ** 3
+    n, pos, rad, c, mats, vel, w, mass = _moving(7, 0.05)
     law = LinearLaw(beta_n=0.05, beta_s=0.05)
     a = ContactList(**{k: v.copy() for k, v in c.arrays().items()})
     fa, ta, fb, tb = (np.zeros((n, 3)) for _ in range(4))

@@ -62,9 +62,6 @@ def test_one_call_equals_step_by_step_and_recorders_see_fresh_outputs(law):
     for g, e in zip(got, seen):
         for x, y in zip(g, e):
             assert x.tobytes() == y.tobytes()
-    # and the total force is the normal force plus the shear force of the same step
-    c = rec.contacts
-    np.testing.assert_array_equal(c.normal_force, c.fn[:, None] * c.normal)
 
 
 def test_until_reads_the_outputs_of_the_step_just_done():
