@@ -3,6 +3,7 @@
 import numba
 import numpy as np
 import pytest
+from scipy.spatial import cKDTree
 
 from rockfill.dem import LinearLaw, Material, Scene, plane
 from rockfill.dem.bonds import attach_bonds
@@ -69,8 +70,7 @@ def test_layer_order_keeps_every_pair_of_neighbours_within_two_layers():
     # is bounded by the points of three layers, against a random order's ~N
     rank = np.empty(6000, int)
     rank[perm] = np.arange(6000)
-    d = np.linalg.norm(pos[:, None] - pos[None], axis=2)
-    i, j = np.nonzero(np.triu(d < h, 1))
+    i, j = cKDTree(pos).query_pairs(h, output_type="ndarray").T
     per_layer = np.bincount(lay).max()
     assert i.size > 1000 and np.abs(rank[i] - rank[j]).max() <= 3 * per_layer < 6000 / 5
     assert layer_order(np.zeros((3, 3)), h).tolist() == [0, 1, 2]
