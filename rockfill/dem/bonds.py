@@ -313,6 +313,21 @@ class Bonds:
         bonds = (scene._slab_label, order, starts, per_slab, *rows)
         return self.law, bonds, (scene.step_count, scene.time), int(gone)
 
+    def burst_args(self, scene):
+        """``(bond_law, bonds)`` for the scene's burst kernels (:meth:`Scene._burst`).
+
+        ``bonds`` as :meth:`slab_step_start` returns it, with the full order in ``bonds[1]``
+        (the one-thread burst takes it all) and per-slab erase counters; the joining bonds
+        are computed inside the burst. Hand the number erased back to :meth:`erased`.
+        """
+        self._check_balls(scene)
+        order, starts = self._sum_order(scene)
+        return self.law, (scene._slab_label, order, starts, np.zeros(starts.shape[0] - 2, np.int64), *self._rows())
+
+    def erased(self, scene, gone):
+        """``gone`` bonds were erased: they go back to contact detection at the next step."""
+        self._erased(scene, gone)
+
     def slab_step_end(self, scene, bonds, joining_gone):
         """After the one-launch step: hand the bonds erased in it back to contact detection."""
         self._erased(scene, joining_gone + int(bonds[3].sum()))

@@ -14,6 +14,7 @@ The Python loop only calls kernels; no loop over spheres or contacts runs in Pyt
 from __future__ import annotations
 
 import math
+import warnings
 
 import numba
 import numpy as np
@@ -24,7 +25,9 @@ from rockfill.dem.kernels import detect as KD
 from rockfill.dem.kernels import forces as KF
 from rockfill.dem.kernels.integrate import (LEAP_SCRATCH, chunked_kinetic, leap_stage, leapfrog, leapfrog_serial,
                                             move_walls, p_wave_step)
-from rockfill.dem.kernels.step import slab_steps
+from rockfill.dem.kernels.step import (BURST_NONFINITE, BURST_REBUILD, joining_rows, serial_bursts, slab_bursts,
+                                       slab_steps)
+from rockfill.dem.kernels.sync import aborted, new_sync
 from rockfill.dem.portable import cube, dot3
 from rockfill.dem.laws.linear import LinearLaw
 from rockfill.dem.materials import Material, pack_materials
@@ -128,6 +131,14 @@ class Scene:
     runaway_factor : float
         Stop (``SimulationError``) when the kinetic energy exceeds this factor times the
         energy scale of the previous check (every ``check_every`` steps).
+
+    Attributes
+    ----------
+    max_burst : int
+        Most steps :meth:`run` hands to one kernel call (default 1000; 1: one call a step).
+        A burst ends anyway at the next step after which something runs: a recorder, a
+        checkpoint, the energy check, a rebuild of the contact list, an erased bond. The
+        results do not depend on it.
     """
 
     #: below this many spheres one thread is faster than several: a parallel step wakes the
@@ -191,6 +202,7 @@ class Scene:
         self._slab_label = None
         self._wall_order = None  # each slab's wall contacts and spheres (set with _sum_order)
         self._members = None
+        self._join_rows = None  # 1 for the spheres of the contacts that join two slabs
         self._integ = np.zeros(3)
         self._stage = leap_stage(1)  # leapfrog's staging rows, one per thread (set by run)
         # the one-launch step's per-sphere kinetic energies, staging rows and per-slab parts
@@ -200,6 +212,9 @@ class Scene:
         self._energy_scale = -1.0
         self._wall_k = np.zeros(0)
         self._serial = None  # one numba thread: fused scatter path (set per run)
+        #: most steps one kernel call runs (:meth:`run`); 1: one call per step
+        self.max_burst = 1000
+        self._burst_ok = True  # False once a burst found its threads not running at once
 
     # ------------------------------------------------------------------ bodies
     def add_spheres(self, pos, radius, material=0, *, vel=None, angvel=None, mass=None, fixed=0,
@@ -456,6 +471,8 @@ class Scene:
         self._wall_order = KF.slab_order(label, wi, wi, self.slabs)
         rows = np.arange(self.particles.n, dtype=np.int64)
         self._members = KF.slab_order(label, rows, rows, self.slabs)
+        order, starts = self._sum_order
+        self._join_rows = joining_rows(order, starts[1], self.pairs.i, self.pairs.j, self.particles.n)
 
     def _forces(self, dt, keep=True):
         p, c, wc, w = self.particles, self.pairs, self.wall_pairs, self.wall_arrays
@@ -523,6 +540,94 @@ class Scene:
             self.bonds.slab_step_end(self, bonds, gone)
         chunked_kinetic(self._ke, self._slab_parts, self._integ)
         self._sum_wall_forces()
+
+    def _servo_arrays(self):
+        """``(on, target force, max speed, gain)`` per wall for the burst kernels; empty without servos."""
+        if not any(wall.servo is not None for wall in self.walls):
+            return (np.zeros(0, np.uint8), np.zeros(0), np.zeros(0), np.zeros(0))
+        on = np.array([wall.servo is not None for wall in self.walls], np.uint8)
+        target = np.array([wall.servo.target_stress * wall.area() if wall.servo else 0.0 for wall in self.walls])
+        vmax = np.array([wall.servo.max_speed if wall.servo else 0.0 for wall in self.walls])
+        gain = np.array([wall.servo.gain if wall.servo else 0.0 for wall in self.walls])
+        return (on, target, vmax, gain)
+
+    def _burst(self, nsteps, keep_last):
+        """Up to ``nsteps`` steps in one kernel call; returns the steps done (fewer where a rebuild is due).
+
+        Bit-identical to as many :meth:`_one_step` calls with ``keep`` on the last one only
+        if ``keep_last``. On several threads :func:`~rockfill.dem.kernels.step.slab_bursts`
+        keeps the threads in one parallel launch for the whole burst; on one thread
+        :func:`~rockfill.dem.kernels.step.serial_bursts` saves the Python between steps.
+        Returns 0 (and turns bursts off for this scene) if the parallel kernel found its
+        iterations not running at once.
+        """
+        if self._need_rebuild:
+            self._rebuild()
+        dt = self.dt
+        p, c, wc, w = self.particles, self.pairs, self.wall_pairs, self.wall_arrays
+        order, starts = self._sum_order
+        nw = w.kind.shape[0]
+        if self._wall_k.shape[0] != nw:
+            self._wall_k = np.zeros(nw)
+        walls = (w.kind, w.point, w.axis, w.radius, w.length, w.velocity, w.material)
+        wall_pairs = (wc.i, wc.j, wc.real, wc.params, wc.delta, wc.normal, wc.cpoint, wc.fn, wc.fs_el, wc.force)
+        worder, wstarts = self._wall_order
+        sums, servo = (w.force, self._wall_k), self._servo_arrays()
+        # only bonds can be in force_kernels here (see run)
+        bond_law, bonds = self.bonds.burst_args(self) if self.force_kernels else (None, None)
+        clock = (int(self.step_count), float(self.time))
+        result = np.zeros(3, np.int64)
+        if self._serial:
+            burst = (np.int64(nsteps), bool(keep_last), float(self.skin), np.int64(1))
+            serial_bursts(self.law, p.pos, p.vel, p.angvel, p.orient, p.radius, p.mass, p.material, self._mats, c.i,
+                          c.j, c.real, c.params, c.delta, c.normal, c.cpoint, c.fn, c.fs_el, c.force, order, walls,
+                          wall_pairs, worder, p.force, p.torque, p.ext_force, p.inertia, p.fixed, self.gravity,
+                          self.damping, dt, self._ref_pos, self.track_orientation, self._stage, self._integ, sums,
+                          servo, w.ref_point, bond_law, bonds, clock, burst, result)
+        else:
+            ns = starts.shape[0] - 2
+            if self._ke.shape[0] != p.n:
+                self._ke = np.zeros(p.n)
+            if self._slab_stage.shape[0] != ns:
+                self._slab_stage = np.empty((ns, LEAP_SCRATCH))
+                self._slab_parts = np.zeros((ns, 2))
+            members, mstarts = self._members
+            nthr = max(1, min(numba.get_num_threads(), ns))
+            burst = (np.int64(nsteps), bool(keep_last), float(self.skin), np.int64(nthr))
+            sync = new_sync()
+            slab_bursts(self.law, p.pos, p.vel, p.angvel, p.radius, p.mass, p.material, self._mats, c.i, c.j, c.real,
+                        c.params, c.delta, c.normal, c.cpoint, c.fn, c.fs_el, c.force, order, starts,
+                        self._join_rows, walls, wall_pairs, worder, wstarts, members, mstarts, p.force, p.torque,
+                        p.ext_force, p.inertia, p.fixed, self.gravity, self.damping, dt, self._ref_pos,
+                        self._slab_stage, self._ke, self._slab_parts, sums, servo, w.ref_point, bond_law, bonds,
+                        clock, burst, sync, result)
+            if aborted(sync):
+                warnings.warn("rockfill: the threads of a burst did not run at once; one launch per step from "
+                              "here on", RuntimeWarning, stacklevel=3)
+                self._burst_ok = False
+                return 0
+            chunked_kinetic(self._ke, self._slab_parts, self._integ)
+        self._sum_wall_forces()
+        done = int(result[0])
+        self.step_count += done
+        for _ in range(done):
+            self.time += dt  # step by step: the same sum as single steps
+        if result[2]:
+            self.bonds.erased(self, int(result[2]))
+        if result[1] == BURST_NONFINITE:
+            raise SimulationError(f"non-finite sphere position at step {self.step_count}")
+        if result[1] == BURST_REBUILD:
+            self._need_rebuild = True
+        return done
+
+    def _burst_span(self, left, recorders, checkpoint_every):
+        """Steps the next kernel call may run: up to the next step where anything runs between steps."""
+        b = min(self.max_burst, left)
+        s = self.step_count
+        for every in [r.every for r in recorders] + [self.check_every] + [checkpoint_every] * (
+                checkpoint_every is not None):
+            b = min(b, every - s % every)
+        return b
 
     def _servo(self, dt):
         w = self.wall_arrays
@@ -605,6 +710,11 @@ class Scene:
         on the steps after which they can be read: the last one of the call, a recorder's
         or a checkpoint's step, every step of an ``until`` run or of a scene with force
         kernels other than its bonds. Whatever reads them sees the step just done.
+
+        Between those steps the scene runs bursts of steps in one kernel call
+        (:attr:`max_burst`; not with ``until``, other force kernels or orientations), on
+        several threads in one parallel launch whose threads wait for each other at spin
+        barriers instead of sleeping between steps: bit-identical to one call per step.
         """
         if steps is None and until is None:
             raise InputError("give steps or until", source="Scene.run", field="steps")
@@ -633,15 +743,30 @@ class Scene:
         # steps (8-14 % of a one-thread step of the 10k random pack); what anyone reads is
         # bit-identical, as the values stored are the same whichever steps store them.
         always = until is not None or any(k is not self.bonds for k in self.force_kernels)
+        # Several steps per kernel call (a burst) up to the next step after which anything
+        # runs: a recorder, a checkpoint, the energy check, the end of the call. Not with
+        # `until` (tested every step), force kernels other than the bonds, or orientations.
+        bursts = not (always or self.track_orientation)
         try:
             while limit is None or done < limit:
                 if until is not None and until(self):
                     break
-                nxt = self.step_count + 1
+                b = 1
+                if bursts and self._burst_ok and self._energy_scale >= 0 and self.max_burst > 1:
+                    b = self._burst_span(limit - done, self.recorders,
+                                         checkpoint_every if checkpoint is not None else None)
+                nxt = self.step_count + b
                 due = [r for r in self.recorders if nxt % r.every == 0]
                 ckpt_due = checkpoint is not None and nxt % checkpoint_every == 0
-                self._one_step(always or done + 1 == limit or bool(due) or ckpt_due)
-                done += 1
+                keep = always or done + b == limit or bool(due) or ckpt_due
+                if b > 1:
+                    d = self._burst(b, keep)
+                    done += d
+                    if d < b:
+                        continue  # a rebuild is due before step nxt (or the burst fell back)
+                else:
+                    self._one_step(keep)
+                    done += 1
                 if self.step_count % self.check_every == 0 or self._energy_scale < 0:
                     self._check_energy()
                 for r in due:

@@ -106,17 +106,19 @@ def test_serial_and_parallel_kernels_share_one_compiled_body():
 def test_one_launch_step_equals_the_two_kernel_step_and_the_serial_one(monkeypatch, bonded):
     # three slabs on two threads; a cylinder, a servo platen, a fixed sphere, an external
     # force and gravity, with or without bonds (some of which break); a no-op force kernel
-    # sends a run through the two-kernel step
+    # sends a run through the two-kernel step; max_burst=1 gives one kernel call per step,
+    # otherwise the runs without that force kernel go in bursts of steps
     import rockfill.dem.scene as scene_mod
     from rockfill.dem import Servo, cylinder, plane
     from rockfill.dem.bonds import attach_bonds
     from rockfill.dem.laws.jcfpm import JCFPMLaw
 
-    launches = []
-    real_slab_steps = scene_mod.slab_steps
+    launches, bursts = [], []
+    real_slab_steps, real_bursts = scene_mod.slab_steps, scene_mod.slab_bursts
     monkeypatch.setattr(scene_mod, "slab_steps", lambda *a: launches.append(1) or real_slab_steps(*a))
+    monkeypatch.setattr(scene_mod, "slab_bursts", lambda *a: bursts.append(a[-3][0]) or real_bursts(*a))
 
-    def run(threads, force_kernel):
+    def run(threads, force_kernel, burst=False):
         pos, rad = lattice_spheres(6, 0.01, 0.0051, 0.02, seed=5)
         pos[:, :2] -= 0.03
         # the bonded case with the linear law: the kernels the other bonded tests compile
@@ -129,6 +131,7 @@ def test_one_launch_step_equals_the_two_kernel_step_and_the_serial_one(monkeypat
         s.add_wall(cylinder([0, 0, 0], [0, 0, 1], 0.045))
         s.add_wall(plane([0, 0, 0], [0, 0, 1]))
         s.add_wall(plane([0, 0, 0.062], [0, 0, -1], servo=Servo(2e3, area=0.0064, max_speed=0.05, gain=0.3)))
+        s.max_burst = 1000 if burst else 1
         if bonded:
             attach_bonds(s, JCFPMLaw(2e4, 2e5, 0.5, 0.3), gamma_int=1.01)
         if force_kernel:
@@ -144,7 +147,14 @@ def test_one_launch_step_equals_the_two_kernel_step_and_the_serial_one(monkeypat
     two_kernel, kin_two = run(2, True)
     serial, kin_serial = run(1, False)
     assert len(launches) - before == 800
-    for other, kin in ((two_kernel, kin_two), (serial, kin_serial)):
+    in_bursts, kin_bursts = run(2, False, burst=True)
+    serial_bursts, kin_serial_bursts = run(1, False, burst=True)
+    # bursts up to each recorder step (50), rebuild or erased bond, after the first step
+    assert len(bursts) >= 800 // 50 and max(bursts) > 10
+    assert in_bursts.detector.builds > 1
+    for other, kin in ((two_kernel, kin_two), (serial, kin_serial), (in_bursts, kin_bursts),
+                       (serial_bursts, kin_serial_bursts)):
+        assert other.step_count == 800 and other.time == fused.time
         for name in ("pos", "vel", "angvel", "force", "torque"):
             assert getattr(fused.particles, name).tobytes() == getattr(other.particles, name).tobytes(), name
         assert fused.pairs.fs_el.tobytes() == other.pairs.fs_el.tobytes()

@@ -19,17 +19,31 @@ contact order, joining bonds, its slab's bonds) and is integrated by the same op
 so the step is bit-identical to it, and to the one-thread step with as many slabs. The
 kinetic energy is kept per sphere and summed afterwards in the leapfrog's chunks
 (:func:`~rockfill.dem.kernels.integrate.chunked_kinetic`).
+
+:func:`slab_bursts` runs many such steps in one launch (a burst, up to the next step after
+which the scene must look at the state: a recorder, a checkpoint, the energy check, a
+rebuild, an erased bond). The threads stay inside the ``prange`` and wait for each other at
+spin barriers (:mod:`rockfill.dem.kernels.sync`), so a worker is woken once a burst instead
+of once a step, and never sleeps between two steps: a core that slept runs its next slab
+~20 % slower (10k random pack, two passive threads: 706-764 µs a step with one launch a
+step, 584-613 µs in bursts, 657-837 µs with spinning OpenMP workers; alternated runs).
+:func:`serial_bursts` is the one-thread version: the one-thread step's kernels in a loop,
+without the Python between steps. Both are bit-identical to as many single steps.
 """
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numba import prange
 
-from rockfill.dem.kernels._jit import inline, pkernel, shared
-from rockfill.dem.kernels.bonds import BOND_SCRATCH, _bond_range, joining_bonds_onto_slab
-from rockfill.dem.kernels.forces import _pairs_in_order, _wall_range
-from rockfill.dem.kernels.integrate import _leap_range_staged
+from rockfill.dem.kernels._jit import inline, kernel, pkernel, shared
+from rockfill.dem.kernels.bonds import BOND_SCRATCH, _bond_range, bond_forces_scatter, joining_bonds_onto_slab
+from rockfill.dem.kernels.forces import (_pairs_in_order, _wall_range, pair_forces_scatter, sum_wall_forces,
+                                        wall_forces_scatter)
+from rockfill.dem.kernels.integrate import _leap_range_staged, leapfrog_serial, move_walls
+from rockfill.dem.kernels.sync import STOP, barrier, load_acquire, rendezvous, store_release
 
 
 @pkernel
@@ -109,3 +123,261 @@ def _slab_bonds(s, law, bonds, clock, pos, vel, angvel, radius, dt, out_f, out_t
                 init_delta, normal.reshape(normal.size), fs.reshape(fs.size), fn_a, force.reshape(force.size),
                 cpoint.reshape(cpoint.size), delta_a, bstep, bmode, bpos.reshape(bpos.size), btime,
                 (step, time, dt, s), out_f.reshape(out_f.size), out_t.reshape(out_t.size), gone, scr)
+
+
+# ---------------------------------------------------------------------------- bursts
+#: why a burst ended (``result[1]``): all its steps done, a rebuild is due (the spheres moved
+#: past the skin, or bonds were erased: ``result[2]`` of them), a non-finite position
+BURST_DONE, BURST_REBUILD, BURST_NONFINITE = 0, 1, 2
+
+
+@kernel
+def joining_rows(order, nj, ci, cj, n):
+    """``1`` for the spheres of the first ``nj`` contacts of ``order`` (those joining two slabs), else ``0``."""
+    rows = np.zeros(n, np.uint8)
+    for k in range(nj):
+        c = order[k]
+        rows[ci[c]] = 1
+        rows[cj[c]] = 1
+    return rows
+
+
+@inline
+def _zero_rows(members, lo, hi, join_rows, want, out_f, out_t):
+    """Zero the force and torque rows of ``members[lo:hi]`` whose ``join_rows`` flag is ``want``."""
+    for k in range(lo, hi):
+        p = members[k]
+        if join_rows[p] == want:
+            for a in range(3):
+                out_f[p, a] = 0.0
+                out_t[p, a] = 0.0
+
+
+@inline
+def _servo_walls(wall_axis, wall_vel, wall_force, wall_k, servo, dt):
+    """The wall speeds for the next step from this step's wall forces, as :meth:`Scene._servo`.
+
+    ``servo = (on, target_force, max_speed, gain)`` per wall; the same operations in the
+    same order as the Python method, so the speeds are bit-identical.
+    """
+    on, target, vmax, gain = servo
+    for k in range(on.shape[0]):
+        if on[k]:
+            a0 = wall_axis[k, 0]
+            a1 = wall_axis[k, 1]
+            a2 = wall_axis[k, 2]
+            fn = -(wall_force[k, 0] * a0 + wall_force[k, 1] * a1 + wall_force[k, 2] * a2)
+            err = target[k] - fn
+            kw = wall_k[k]
+            if kw <= 0.0:
+                v = vmax[k] * math.copysign(1.0, err)
+            else:
+                v = gain[k] * err / (kw * dt)
+            v = min(max(v, -vmax[k]), vmax[k])
+            wall_vel[k, 0] = v * a0
+            wall_vel[k, 1] = v * a1
+            wall_vel[k, 2] = v * a2
+
+
+@inline
+def _after_step(k, nsteps, dm, nb, gone, walls, wall_pairs, wall_sums, servo, wall_ref, skin, dt, result):
+    """The end of step ``k`` of a burst (servo, walls, checks, as :meth:`Scene._one_step`); True: stop here.
+
+    ``gone``: bonds erased in the step; they go back to contact detection, so the burst ends.
+    """
+    wkind, wpoint, waxis, wradius, wlength, wvel, wmat = walls
+    wi, wj, wreal, wparams, wdelta, wnormal, wcpoint, wfn, wfs, wforce = wall_pairs
+    wall_force, wall_k = wall_sums
+    nw = wkind.shape[0]
+    if servo[0].shape[0]:
+        sum_wall_forces(wj, wreal, wforce, wfn, wdelta, nw, wall_force, wall_k)
+        _servo_walls(waxis, wvel, wall_force, wall_k, servo, dt)
+    dw = move_walls(wpoint, wvel, wall_ref, dt) if nw else 0.0
+    result[0] = k + 1
+    result[2] += gone
+    if nb > 0:
+        result[1] = BURST_NONFINITE
+        return True
+    dp = math.sqrt(dm)
+    if 2.0 * dp > skin or dp + dw > skin or gone > 0:
+        result[1] = BURST_REBUILD
+        return True
+    result[1] = BURST_DONE
+    return k + 1 == nsteps
+
+
+@pkernel
+def slab_bursts(law, pos, vel, angvel, radius, mass, material, mats, ci, cj, real, params, deltas, normal, cpoint,
+                fn_a, fs_el, force, order, starts, join_rows, walls, wall_pairs, wall_order, wall_starts, members,
+                member_starts, out_f, out_t, ext_force, inertia, fixed, gravity, damping, dt, ref_pos, stage, ke,
+                parts, wall_sums, servo, wall_ref, bond_law, bonds, clock, burst, sync, result):
+    """Up to ``nsteps`` steps of :func:`slab_steps` in one parallel launch, the threads kept together.
+
+    ``burst = (nsteps, keep_last, skin, nthreads)``: the contacts keep their outputs on the
+    last step only if ``keep_last``. Slab ``s`` is handled by iteration ``s % nthreads``
+    (``nthreads`` at most numba's thread count, so that every iteration has a thread). A step:
+
+    1. iteration 0 zeroes the force rows of the spheres of joining contacts and adds those
+       contacts, and computes the joining bonds (what the scene does on one thread before
+       :func:`slab_steps`); the others wait at a :func:`~rockfill.dem.kernels.sync.barrier`;
+    2. every iteration zeroes its slabs' other rows and runs :func:`_slab_step` on them;
+    3. after a second barrier, iteration 0 sums the wall forces and moves the servo walls
+       (only where a servo is on), moves the walls and tests, as :meth:`Scene._one_step`,
+       for non-finite positions, a rebuild and erased bonds: any of them ends the burst
+       (``result = (steps done, reason, bonds erased)``). Otherwise it goes on with the
+       next step's part 1 while the others wait.
+
+    Every sphere receives its forces in the order of :func:`slab_steps`, so a burst is
+    bit-identical to as many one-launch steps. ``servo = (on, target_force, max_speed,
+    gain)`` per wall, ``wall_sums = (wall force, wall stiffness)`` (the scene's);
+    ``bonds`` as for :func:`slab_steps` (or ``None``) and ``clock = (step, time)`` before
+    the burst. The kinetic energy and the wall sums of the last step are left to the caller
+    (:func:`~rockfill.dem.kernels.integrate.chunked_kinetic`,
+    :func:`~rockfill.dem.kernels.forces.sum_wall_forces`), as after :func:`slab_steps`.
+    If the iterations do not all run at once, :func:`~rockfill.dem.kernels.sync.rendezvous`
+    gives up, nothing is done and ``result[0] == 0`` with ``sync`` marked aborted.
+    """
+    nthreads = burst[3]
+    for t in prange(nthreads):
+        _burst_thread(law, np.int64(t), pos, vel, angvel, radius, mass, material, mats, ci, cj, real, params, deltas,
+                      normal, cpoint, fn_a, fs_el, force, order, starts, join_rows, walls, wall_pairs, wall_order,
+                      wall_starts, members, member_starts, out_f, out_t, ext_force, inertia, fixed, gravity, damping,
+                      dt, ref_pos, stage, ke, parts, wall_sums, servo, wall_ref, bond_law, bonds, clock, burst, sync,
+                      result)
+
+
+@shared
+def _burst_thread(law, t, pos, vel, angvel, radius, mass, material, mats, ci, cj, real, params, deltas, normal, cpoint,
+                  fn_a, fs_el, force, order, starts, join_rows, walls, wall_pairs, wall_order, wall_starts, members,
+                  member_starts, out_f, out_t, ext_force, inertia, fixed, gravity, damping, dt, ref_pos, stage, ke,
+                  parts, wall_sums, servo, wall_ref, bond_law, bonds, clock, burst, sync, result):
+    """Iteration ``t`` of :func:`slab_bursts` (compiled once, not inlined into the ``prange``)."""
+    nsteps, keep_last, skin, nthreads = burst
+    if not rendezvous(sync, nthreads):
+        return
+    ns = starts.shape[0] - 2
+    step, time = clock
+    gone = 0
+    if t == 0:
+        gone = _joining(law, order, starts[1], pos, vel, angvel, radius, mass, material, mats, ci, cj, real, params,
+                        deltas, normal, cpoint, fn_a, fs_el, force, dt, keep_last and nsteps == 1, out_f, out_t,
+                        bond_law, bonds, step, time)
+    barrier(sync, nthreads)
+    for k in range(nsteps):
+        keep = keep_last and k + 1 == nsteps
+        for s in range(t, ns, nthreads):
+            _zero_rows(members, member_starts[s + 1], member_starts[s + 2], join_rows, 0, out_f, out_t)
+            # without bonds the clock is None, as slab_steps gets it: the same compiled body
+            if bonds is None:
+                _slab_step(law, s, pos, vel, angvel, radius, mass, material, mats, ci, cj, real, params, deltas,
+                           normal, cpoint, fn_a, fs_el, force, keep, order, starts, walls, wall_pairs, wall_order,
+                           wall_starts, members, member_starts, out_f, out_t, ext_force, inertia, fixed, gravity,
+                           damping, dt, ref_pos, stage[s], ke, parts, None, None, None)
+            else:
+                _slab_step(law, s, pos, vel, angvel, radius, mass, material, mats, ci, cj, real, params, deltas,
+                           normal, cpoint, fn_a, fs_el, force, keep, order, starts, walls, wall_pairs, wall_order,
+                           wall_starts, members, member_starts, out_f, out_t, ext_force, inertia, fixed, gravity,
+                           damping, dt, ref_pos, stage[s], ke, parts, bond_law, bonds, (step, time))
+        barrier(sync, nthreads)
+        if t == 0:
+            dm = 0.0
+            nb = 0.0
+            for s in range(ns):
+                dm = max(dm, parts[s, 0])
+                nb += parts[s, 1]
+            if bonds is not None:
+                per_slab = bonds[3]
+                for s in range(ns):
+                    gone += per_slab[s]
+                    per_slab[s] = 0
+            if _after_step(k, nsteps, dm, nb, gone, walls, wall_pairs, wall_sums, servo, wall_ref, skin, dt,
+                           result):
+                store_release(sync, STOP, 1)
+            else:
+                # the next step's joining contacts and bonds while the others wait at the barrier
+                step += 1
+                time += dt
+                gone = _joining(law, order, starts[1], pos, vel, angvel, radius, mass, material, mats, ci, cj, real,
+                                params, deltas, normal, cpoint, fn_a, fs_el, force, dt, keep_last and k + 2 == nsteps,
+                                out_f, out_t, bond_law, bonds, step, time)
+        else:
+            step += 1
+            time += dt
+        # the others learn here whether iteration 0 ended the burst, and see the walls it moved
+        barrier(sync, nthreads)
+        if load_acquire(sync, STOP) != 0:
+            return
+
+
+@inline
+def _joining(law, order, nj, pos, vel, angvel, radius, mass, material, mats, ci, cj, real, params, deltas, normal,
+             cpoint, fn_a, fs_el, force, dt, keep, out_f, out_t, bond_law, bonds, step, time):
+    """Part 1 of a step of :func:`slab_bursts`; returns the joining bonds erased.
+
+    Zeroes the rows of the spheres of the joining contacts ``order[:nj]``, adds those
+    contacts, then computes the joining bonds' rows (no sums: each slab adds them to its
+    own balls, :func:`_slab_bonds`).
+    """
+    for q in range(nj):
+        c = order[q]
+        for a in range(3):
+            out_f[ci[c], a] = 0.0
+            out_t[ci[c], a] = 0.0
+            out_f[cj[c], a] = 0.0
+            out_t[cj[c], a] = 0.0
+    _pairs_in_order(law, order, np.int64(0), nj, pos.reshape(pos.size), vel.reshape(vel.size),
+                    angvel.reshape(angvel.size), radius, mass, material, mats, ci, cj, real,
+                    params.reshape(params.size), deltas, normal.reshape(normal.size), cpoint.reshape(cpoint.size),
+                    fn_a, fs_el.reshape(fs_el.size), force.reshape(force.size), dt, keep, out_f.reshape(out_f.size),
+                    out_t.reshape(out_t.size))
+    if bonds is None:
+        return 0
+    (label, border, bstarts, per_slab, bi, bj, state, fresh, kn, ks, tanphi, fn_max, fs_max, init_delta, bnormal,
+     fs, bfn, bforce, bcpoint, delta_a, bstep, bmode, bpos, btime) = bonds
+    none = np.empty((0, 3))
+    return bond_forces_scatter(bond_law, pos, vel, angvel, radius, bi, bj, state, fresh, kn, ks, tanphi, fn_max,
+                               fs_max, init_delta, bnormal, fs, bfn, bforce, bcpoint, delta_a, bstep, bmode, bpos,
+                               btime, step, time, dt, border[:bstarts[1]], none, none)
+
+
+@kernel
+def serial_bursts(law, pos, vel, angvel, orient, radius, mass, material, mats, ci, cj, real, params, deltas, normal,
+                  cpoint, fn_a, fs_el, force, order, walls, wall_pairs, wall_order, out_f, out_t, ext_force, inertia,
+                  fixed, gravity, damping, dt, ref_pos, track_orientation, stage, integ, wall_sums, servo, wall_ref,
+                  bond_law, bonds, clock, burst, result):
+    """Up to ``nsteps`` one-thread steps in one call: :meth:`Scene._forces` and the leapfrog, as the scene runs them.
+
+    The kernels of the one-thread step in the same order (all contacts in ``order``, the
+    wall contacts, the bonds in their order ``bonds[1]`` if ``bonds`` is not ``None``,
+    :func:`~rockfill.dem.kernels.integrate.leapfrog_serial`), then the end of the step as
+    :func:`slab_bursts` has it: bit-identical to as many steps, without the Python between
+    them (~12 µs a step; 216 spheres: 41 -> 29 µs a step). ``integ`` holds the last step's
+    ``[kinetic energy, max |x - ref|², n_bad]``. ``track_orientation`` is the scene's flag (a
+    bool argument, not a literal ``False``: the leapfrog would be compiled a second time).
+    """
+    nsteps, keep_last, skin, _ = burst
+    step, time = clock
+    wkind, wpoint, waxis, wradius, wlength, wvel, wmat = walls
+    wi, wj, wreal, wparams, wdelta, wnormal, wcpoint, wfn, wfs, wforce = wall_pairs
+    for k in range(nsteps):
+        keep = keep_last and k + 1 == nsteps
+        pair_forces_scatter(law, pos, vel, angvel, radius, mass, material, mats, ci, cj, real, params, deltas, normal,
+                            cpoint, fn_a, fs_el, force, dt, keep, order, out_f, out_t)
+        if wi.shape[0]:
+            wall_forces_scatter(law, pos, vel, angvel, radius, mass, material, mats, wkind, wpoint, waxis, wradius,
+                                wlength, wvel, wmat, wi, wj, wreal, wparams, wdelta, wnormal, wcpoint, wfn, wfs,
+                                wforce, dt, wall_order, out_f, out_t)
+        gone = 0
+        if bonds is not None:
+            (label, border, bstarts, per_slab, bi, bj, state, fresh, kn, ks, tanphi, fn_max, fs_max, init_delta,
+             bnormal, fs, bfn, bforce, bcpoint, delta_a, bstep, bmode, bpos, btime) = bonds
+            gone = bond_forces_scatter(bond_law, pos, vel, angvel, radius, bi, bj, state, fresh, kn, ks, tanphi,
+                                       fn_max, fs_max, init_delta, bnormal, fs, bfn, bforce, bcpoint, delta_a, bstep,
+                                       bmode, bpos, btime, step, time, dt, border, out_f, out_t)
+        leapfrog_serial(pos, vel, angvel, orient, out_f, out_t, ext_force, mass, inertia, fixed, gravity, damping, dt,
+                        ref_pos, track_orientation, integ, stage)
+        if _after_step(k, nsteps, integ[1], integ[2], gone, walls, wall_pairs, wall_sums, servo, wall_ref, skin, dt,
+                       result):
+            return
+        step += 1
+        time += dt

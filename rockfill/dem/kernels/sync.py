@@ -1,0 +1,207 @@
+"""Atomics and a spin barrier for kernels whose threads stay together over many steps.
+
+A ``prange`` ends with OpenMP's join, and with the passive wait policy the workers then
+sleep: waking them again costs ~60-100 µs a launch on the KVM guests measured, and a core
+that slept runs the next slab ~20 % slower (cold caches). A kernel that runs a burst of
+steps (:func:`rockfill.dem.kernels.step.slab_bursts`) keeps its threads inside one
+``prange`` and separates the phases of a step by :func:`barrier`, which spins (with the
+CPU's ``pause``) only while the other threads finish their share, then yields the core.
+
+Numba has no atomics on the CPU target; these are LLVM atomic instructions emitted by
+``numba.extending.intrinsic`` on elements of a 1-D int64 array (``sync``, see
+:func:`new_sync`). Each counter sits on its own cache line.
+
+A barrier is only correct when every ``prange`` iteration runs on its own thread, which
+OpenMP's static schedule gives when the iteration count is at most the thread count. As a
+guard, :func:`rendezvous` waits a bounded time for all of them to arrive and otherwise
+marks the burst aborted, so that a caller falls back to one launch per step instead of
+hanging.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import ctypes.util
+import os
+import platform
+
+import numpy as np
+from llvmlite import binding as llvm_binding
+from llvmlite import ir
+from numba import types
+from numba.core import cgutils
+from numba.extending import intrinsic
+
+from rockfill.dem.kernels._jit import inline
+
+#: int64 slots of a sync array, one cache line (8 slots) apart
+ARRIVE = 0
+COUNT = 8
+GENERATION = 16
+STOP = 24
+SYNC_SIZE = 32
+
+#: ``pause`` rounds before a waiting thread starts yielding its core
+SPIN_PAUSES = 2000
+#: yields after which :func:`rendezvous` gives up (each is a system call, ~1 µs or a time slice)
+RENDEZVOUS_YIELDS = 2_000_000
+_ABORTED = np.int64(-(1 << 40))
+
+_X86 = platform.machine().lower() in ("x86_64", "amd64", "i386", "i686")
+_YIELD = False
+if os.name == "posix":
+    _libc_name = ctypes.util.find_library("c")
+    try:
+        _libc = ctypes.CDLL(_libc_name) if _libc_name else ctypes.CDLL(None)
+        # registered for LLVM's linker, so that cached kernels find it at load time too
+        llvm_binding.add_symbol("sched_yield", ctypes.cast(_libc.sched_yield, ctypes.c_void_p).value)
+        _YIELD = True
+    except (OSError, AttributeError):
+        _YIELD = False
+
+
+def new_sync() -> np.ndarray:
+    """A zeroed sync array for one burst kernel call."""
+    return np.zeros(SYNC_SIZE, np.int64)
+
+
+def _element(context, builder, aryty, ary, idx):
+    a = context.make_array(aryty)(context, builder, ary)
+    return cgutils.get_item_pointer(context, builder, aryty, a, [idx])
+
+
+@intrinsic
+def atomic_add(typingctx, ary, idx, val):
+    """``ary[idx] += val`` atomically (sequentially consistent); returns the old value."""
+    sig = types.int64(ary, idx, val)
+
+    def codegen(context, builder, sig, args):
+        ptr = _element(context, builder, sig.args[0], args[0], args[1])
+        v = context.cast(builder, args[2], sig.args[2], types.int64)
+        return builder.atomic_rmw("add", ptr, v, "seq_cst")
+
+    return sig, codegen
+
+
+@intrinsic
+def atomic_cas(typingctx, ary, idx, expected, new):
+    """Set ``ary[idx] = new`` if it holds ``expected`` (atomically); returns whether it did."""
+    sig = types.boolean(ary, idx, expected, new)
+
+    def codegen(context, builder, sig, args):
+        ptr = _element(context, builder, sig.args[0], args[0], args[1])
+        e = context.cast(builder, args[2], sig.args[2], types.int64)
+        n = context.cast(builder, args[3], sig.args[3], types.int64)
+        res = builder.cmpxchg(ptr, e, n, "seq_cst", "seq_cst")
+        return builder.extract_value(res, 1)
+
+    return sig, codegen
+
+
+@intrinsic
+def load_acquire(typingctx, ary, idx):
+    """``ary[idx]`` read with acquire order (never hoisted out of a wait loop)."""
+    sig = types.int64(ary, idx)
+
+    def codegen(context, builder, sig, args):
+        ptr = _element(context, builder, sig.args[0], args[0], args[1])
+        return builder.load_atomic(ptr, "acquire", 8)
+
+    return sig, codegen
+
+
+@intrinsic
+def store_release(typingctx, ary, idx, val):
+    """``ary[idx] = val`` with release order: what this thread wrote before is seen first."""
+    sig = types.void(ary, idx, val)
+
+    def codegen(context, builder, sig, args):
+        ptr = _element(context, builder, sig.args[0], args[0], args[1])
+        v = context.cast(builder, args[2], sig.args[2], types.int64)
+        builder.store_atomic(v, ptr, "release", 8)
+        return context.get_dummy_value()
+
+    return sig, codegen
+
+
+@intrinsic
+def cpu_relax(typingctx):
+    """The CPU's spin-wait hint (``pause`` on x86; nothing elsewhere)."""
+    sig = types.void()
+
+    def codegen(context, builder, sig, args):
+        if _X86:
+            fn = builder.module.declare_intrinsic("llvm.x86.sse2.pause", fnty=ir.FunctionType(ir.VoidType(), []))
+            builder.call(fn, [])
+        return context.get_dummy_value()
+
+    return sig, codegen
+
+
+@intrinsic
+def yield_core(typingctx):
+    """``sched_yield()``: let another runnable thread have this core (nothing where unavailable)."""
+    sig = types.void()
+
+    def codegen(context, builder, sig, args):
+        if _YIELD:
+            fn = cgutils.get_or_insert_function(builder.module, ir.FunctionType(ir.IntType(32), []), "sched_yield")
+            builder.call(fn, [])
+        return context.get_dummy_value()
+
+    return sig, codegen
+
+
+@inline
+def _wait_round(k):
+    if k < SPIN_PAUSES:
+        cpu_relax()
+    else:
+        yield_core()
+
+
+@inline
+def barrier(sync, nthreads):
+    """Wait until all ``nthreads`` threads of the burst arrived here (centralised, by generation).
+
+    What any thread wrote before the barrier is visible to all after it.
+    """
+    g = load_acquire(sync, GENERATION)
+    if atomic_add(sync, COUNT, 1) == nthreads - 1:
+        sync[COUNT] = 0
+        store_release(sync, GENERATION, g + 1)
+    else:
+        k = 0
+        while load_acquire(sync, GENERATION) == g:
+            _wait_round(k)
+            k += 1
+
+
+@inline
+def rendezvous(sync, nthreads):
+    """All ``nthreads`` iterations running at once? True when they all arrived, False if aborted.
+
+    An iteration that waits more than :data:`RENDEZVOUS_YIELDS` yields for the others marks
+    the sync array aborted (they cannot be running: the ``prange`` put two iterations on one
+    thread); an iteration arriving after that sees the mark and returns False too.
+    """
+    n = atomic_add(sync, ARRIVE, 1) + 1
+    if n <= 0:
+        return False
+    k = 0
+    while True:
+        seen = load_acquire(sync, ARRIVE)
+        if seen >= nthreads:
+            return True
+        if seen < 0:
+            return False
+        if k >= SPIN_PAUSES + RENDEZVOUS_YIELDS:
+            if atomic_cas(sync, ARRIVE, seen, _ABORTED):
+                return False
+        _wait_round(k)
+        k += 1
+
+
+def aborted(sync: np.ndarray) -> bool:
+    """Whether the burst that used ``sync`` gave up at its :func:`rendezvous`."""
+    return bool(sync[ARRIVE] < 0)
