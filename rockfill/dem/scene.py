@@ -141,10 +141,13 @@ class Scene:
         results do not depend on it.
     """
 
-    #: below this many spheres one thread is faster than several: a parallel step wakes the
-    #: workers once (~60-120 µs on the KVM guests measured). Random packs, two cores, passive
-    #: wait: 2000 spheres 226 µs a step on one thread, 266 on two; 4000 spheres 385 and 334.
-    SERIAL_BELOW = 4000
+    #: below this many spheres one thread is faster than several. A run of one step per call
+    #: wakes the workers every step (~60-120 µs on the KVM guests measured); in bursts
+    #: (:attr:`max_burst`) once a burst. Random linear packs, two cores, passive wait, µs a step
+    #: on one thread / two threads in bursts / two threads one step per call: 1000 spheres
+    #: 93-127 / 69-80 / 154-163, 2000 spheres 216-221 / 140-174 / 224-237, 4000 spheres
+    #: 471-491 / 246-274 / 384. From 2000 on, two threads are not slower either way.
+    SERIAL_BELOW = 2000
     #: ``slabs`` for runs whose results must not depend on the machine: the default follows
     #: its core count, and the slab count sets the order of the force sums (round-off)
     PORTABLE_SLABS = 2
@@ -506,6 +509,20 @@ class Scene:
                 self._wall_k = np.zeros(nw)
             KF.sum_wall_forces(wc.j, wc.real, wc.force, wc.fn, wc.delta, nw, w.force, self._wall_k)
 
+    def _slab_scratch(self, ns):
+        """The slab kernels' per-sphere kinetic energies, staging rows and per-slab parts, sized."""
+        if self._ke.shape[0] != self.particles.n:
+            self._ke = np.zeros(self.particles.n)
+        if self._slab_stage.shape[0] != ns:
+            self._slab_stage = np.empty((ns, LEAP_SCRATCH))
+            self._slab_parts = np.zeros((ns, 2))
+
+    def _wall_tuples(self):
+        """``(walls, wall_pairs)`` as the step kernels take them."""
+        w, wc = self.wall_arrays, self.wall_pairs
+        return ((w.kind, w.point, w.axis, w.radius, w.length, w.velocity, w.material),
+                (wc.i, wc.j, wc.real, wc.params, wc.delta, wc.normal, wc.cpoint, wc.fn, wc.fs_el, wc.force))
+
     def _slab_step(self, dt, keep=True):
         """Forces and leapfrog in one parallel launch (:func:`~rockfill.dem.kernels.step.slab_steps`).
 
@@ -513,19 +530,13 @@ class Scene:
         to :meth:`_forces` followed by the leapfrog, one wake-up of the workers instead of
         two (three with bonds).
         """
-        p, c, wc, w = self.particles, self.pairs, self.wall_pairs, self.wall_arrays
+        p, c = self.particles, self.pairs
         order, starts = self._sum_order
         KF.pair_forces_scatter(self.law, p.pos, p.vel, p.angvel, p.radius, p.mass, p.material, self._mats, c.i, c.j,
                                c.real, c.params, c.delta, c.normal, c.cpoint, c.fn, c.fs_el, c.force, dt, keep,
                                order[:starts[1]], p.force, p.torque)
-        ns = starts.shape[0] - 2
-        if self._ke.shape[0] != p.n:
-            self._ke = np.zeros(p.n)
-        if self._slab_stage.shape[0] != ns:
-            self._slab_stage = np.empty((ns, LEAP_SCRATCH))
-            self._slab_parts = np.zeros((ns, 2))
-        walls = (w.kind, w.point, w.axis, w.radius, w.length, w.velocity, w.material)
-        wall_pairs = (wc.i, wc.j, wc.real, wc.params, wc.delta, wc.normal, wc.cpoint, wc.fn, wc.fs_el, wc.force)
+        self._slab_scratch(starts.shape[0] - 2)
+        walls, wall_pairs = self._wall_tuples()
         worder, wstarts = self._wall_order
         members, mstarts = self._members
         # only bonds can be in force_kernels here (see _one_step)
@@ -564,13 +575,12 @@ class Scene:
         if self._need_rebuild:
             self._rebuild()
         dt = self.dt
-        p, c, wc, w = self.particles, self.pairs, self.wall_pairs, self.wall_arrays
+        p, c, w = self.particles, self.pairs, self.wall_arrays
         order, starts = self._sum_order
         nw = w.kind.shape[0]
         if self._wall_k.shape[0] != nw:
             self._wall_k = np.zeros(nw)
-        walls = (w.kind, w.point, w.axis, w.radius, w.length, w.velocity, w.material)
-        wall_pairs = (wc.i, wc.j, wc.real, wc.params, wc.delta, wc.normal, wc.cpoint, wc.fn, wc.fs_el, wc.force)
+        walls, wall_pairs = self._wall_tuples()
         worder, wstarts = self._wall_order
         sums, servo = (w.force, self._wall_k), self._servo_arrays()
         # only bonds can be in force_kernels here (see run)
@@ -586,11 +596,7 @@ class Scene:
                           servo, w.ref_point, bond_law, bonds, clock, burst, result)
         else:
             ns = starts.shape[0] - 2
-            if self._ke.shape[0] != p.n:
-                self._ke = np.zeros(p.n)
-            if self._slab_stage.shape[0] != ns:
-                self._slab_stage = np.empty((ns, LEAP_SCRATCH))
-                self._slab_parts = np.zeros((ns, 2))
+            self._slab_scratch(ns)
             members, mstarts = self._members
             nthr = max(1, min(numba.get_num_threads(), ns))
             burst = (np.int64(nsteps), bool(keep_last), float(self.skin), np.int64(nthr))

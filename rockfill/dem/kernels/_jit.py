@@ -56,7 +56,10 @@ if CACHE and not os.environ.get("NUMBA_CACHE_DIR"):
 # between two launches of a 10k-sphere step (~0.1-0.15 ms), and are as fast alone as the
 # 30000 (~1 ms) used before; with one busy process beside the run, a two-thread step took
 # ~2.6 ms with 10000, ~4.1 ms with 30000 and ~1.65 ms passive (median of four runs each),
-# because a worker that spins steals the core of any other job.
+# because a worker that spins steals the core of any other job. Scene.run now runs most
+# steps in bursts (rockfill.dem.kernels.step.slab_bursts): one launch, hence one wake-up,
+# per burst, the threads meeting at spin barriers of their own between steps, so the passive
+# default costs little there.
 _SPIN = os.environ.get("ROCKFILL_OMP_SPIN", "0") == "1"
 #: environment variables rockfill set itself (removed by :func:`child_env`)
 SET_HERE: dict = {}
