@@ -79,3 +79,38 @@ def test_a_burst_whose_threads_cannot_all_run_falls_back_to_single_steps(monkeyp
     assert len(calls) == 1 and not s._burst_ok and s.step_count == 200
     for name in ("pos", "vel", "angvel", "force"):
         assert getattr(s.particles, name).tobytes() == getattr(ref.particles, name).tobytes(), name
+
+
+@pytest.mark.skipif(numba.config.NUMBA_NUM_THREADS < 2, reason="needs 2 threads")
+def test_a_barrier_waiter_that_slept_is_woken_and_sees_what_the_other_wrote():
+    # one thread arrives late at every barrier (a partner that lost its core): the other
+    # spins, then sleeps on the futex; it must wake for every generation and read the
+    # values written before the barrier
+    from numba import njit, prange
+
+    from rockfill.dem.kernels.sync import SLEEPERS, barrier, cpu_relax, new_sync, rendezvous
+
+    @njit(parallel=True)
+    def late_partner(s, rounds, delay, out):
+        for t in prange(2):
+            if not rendezvous(s, 2):
+                continue
+            for r in range(rounds):
+                if t == 1:
+                    for _ in range(delay):
+                        cpu_relax()
+                out[t, r % 2] = r + t
+                barrier(s, 2)
+                if out[1 - t, r % 2] != r + 1 - t:
+                    out[t, 2] += 1
+                barrier(s, 2)
+
+    old = numba.get_num_threads()
+    numba.set_num_threads(2)
+    out = np.zeros((2, 3), np.int64)
+    s = new_sync()
+    try:
+        late_partner(s, 20, 40_000, out)  # ~1 ms late: well past the spin
+    finally:
+        numba.set_num_threads(old)
+    assert out[:, 2].tolist() == [0, 0] and s[SLEEPERS] == 0

@@ -5,7 +5,9 @@ sleep: waking them again costs ~60-100 µs a launch on the KVM guests measured, 
 that slept runs the next slab ~20 % slower (cold caches). A kernel that runs a burst of
 steps (:func:`rockfill.dem.kernels.step.slab_bursts`) keeps its threads inside one
 ``prange`` and separates the phases of a step by :func:`barrier`, which spins (with the
-CPU's ``pause``) only while the other threads finish their share, then yields the core.
+CPU's ``pause``) about as long as two running threads wait for each other, then yields and
+then sleeps between looks, so that a thread whose partner lost its core to another job
+does not keep that core from it.
 
 Numba has no atomics on the CPU target; these are LLVM atomic instructions emitted by
 ``numba.extending.intrinsic`` on elements of a 1-D int64 array (``sync``, see
@@ -24,6 +26,7 @@ import ctypes
 import ctypes.util
 import os
 import platform
+import sys
 
 import numpy as np
 from llvmlite import binding as llvm_binding
@@ -39,25 +42,40 @@ ARRIVE = 0
 COUNT = 8
 GENERATION = 16
 STOP = 24
-SYNC_SIZE = 32
+SLEEPERS = 32
+SYNC_SIZE = 40
 
-#: ``pause`` rounds before a waiting thread starts yielding its core
-SPIN_PAUSES = 2000
-#: yields after which :func:`rendezvous` gives up (each is a system call, ~1 µs or a time slice)
-RENDEZVOUS_YIELDS = 2_000_000
+#: ``pause`` rounds before a waiting thread gives its core away (~27 ns each here: about the
+#: 0.1 ms a thread waits at a barrier when both run, one slab finishing before the other)
+SPIN_PAUSES = 4000
+#: ``sched_yield`` rounds after the pauses, before the thread sleeps
+YIELDS = 20
+#: a barrier's waiter then sleeps on a futex until the last thread arrives (Linux; elsewhere
+#: it sleeps this long between looks [µs]): the other thread lost its core to another job on
+#: the machine, and a waiter that kept spinning would keep the core from it
+SLEEP_US = 50
+#: sleeping rounds after which :func:`rendezvous` gives up (~1-2 s)
+RENDEZVOUS_SLEEPS = 7_000
 _ABORTED = np.int64(-(1 << 40))
 
-_X86 = platform.machine().lower() in ("x86_64", "amd64", "i386", "i686")
-_YIELD = False
+_MACHINE = platform.machine().lower()
+_X86 = _MACHINE in ("x86_64", "amd64", "i386", "i686")
+#: Linux's futex system call number (``SYS_futex``) on this machine, or None
+_SYS_FUTEX = {"x86_64": 202, "amd64": 202, "aarch64": 98, "arm64": 98}.get(_MACHINE) if sys.platform.startswith(
+    "linux") else None
+_FUTEX_WAIT_PRIVATE, _FUTEX_WAKE_PRIVATE = 128, 129
+_POSIX = False
 if os.name == "posix":
     _libc_name = ctypes.util.find_library("c")
     try:
         _libc = ctypes.CDLL(_libc_name) if _libc_name else ctypes.CDLL(None)
-        # registered for LLVM's linker, so that cached kernels find it at load time too
-        llvm_binding.add_symbol("sched_yield", ctypes.cast(_libc.sched_yield, ctypes.c_void_p).value)
-        _YIELD = True
+        # registered for LLVM's linker, so that cached kernels find them at load time too
+        for _name in ("sched_yield", "usleep") + (("syscall",) if _SYS_FUTEX else ()):
+            llvm_binding.add_symbol(_name, ctypes.cast(getattr(_libc, _name), ctypes.c_void_p).value)
+        _POSIX = True
     except (OSError, AttributeError):
-        _YIELD = False
+        _POSIX = False
+_FUTEX = _POSIX and _SYS_FUTEX is not None
 
 
 def new_sync() -> np.ndarray:
@@ -144,7 +162,7 @@ def yield_core(typingctx):
     sig = types.void()
 
     def codegen(context, builder, sig, args):
-        if _YIELD:
+        if _POSIX:
             fn = cgutils.get_or_insert_function(builder.module, ir.FunctionType(ir.IntType(32), []), "sched_yield")
             builder.call(fn, [])
         return context.get_dummy_value()
@@ -152,12 +170,76 @@ def yield_core(typingctx):
     return sig, codegen
 
 
+@intrinsic
+def sleep_us(typingctx, us):
+    """``usleep(us)``: sleep at least ``us`` microseconds (a spin round where unavailable)."""
+    sig = types.void(us)
+
+    def codegen(context, builder, sig, args):
+        if _POSIX:
+            i32 = ir.IntType(32)
+            fn = cgutils.get_or_insert_function(builder.module, ir.FunctionType(i32, [i32]), "usleep")
+            builder.call(fn, [builder.trunc(context.cast(builder, args[0], sig.args[0], types.int64), i32)])
+        return context.get_dummy_value()
+
+    return sig, codegen
+
+
+def _futex(context, builder, ary_type, ary, idx, op, val):
+    # syscall(SYS_futex, &ary[idx] (its low 32 bits: little-endian), op, val, NULL)
+    i32, i64 = ir.IntType(32), ir.IntType(64)
+    ptr = builder.bitcast(_element(context, builder, ary_type, ary, idx), i32.as_pointer())
+    fn = cgutils.get_or_insert_function(builder.module, ir.FunctionType(i64, [i64], var_arg=True), "syscall")
+    builder.call(fn, [ir.Constant(i64, _SYS_FUTEX), ptr, ir.Constant(i32, op), val,
+                      ir.Constant(ir.IntType(8).as_pointer(), None)])
+
+
+@intrinsic
+def futex_wait(typingctx, ary, idx, expected):
+    """Sleep while the low 32 bits of ``ary[idx]`` equal ``expected`` (until :func:`futex_wake`; Linux).
+
+    Returns at once if the value differs; may return early (a signal, a spurious wake-up):
+    the caller looks again. Elsewhere sleeps :data:`SLEEP_US` instead.
+    """
+    sig = types.void(ary, idx, expected)
+
+    def codegen(context, builder, sig, args):
+        if _FUTEX:
+            v = builder.trunc(context.cast(builder, args[2], sig.args[2], types.int64), ir.IntType(32))
+            _futex(context, builder, sig.args[0], args[0], args[1], _FUTEX_WAIT_PRIVATE, v)
+        elif _POSIX:
+            i32 = ir.IntType(32)
+            fn = cgutils.get_or_insert_function(builder.module, ir.FunctionType(i32, [i32]), "usleep")
+            builder.call(fn, [ir.Constant(i32, SLEEP_US)])
+        return context.get_dummy_value()
+
+    return sig, codegen
+
+
+@intrinsic
+def futex_wake(typingctx, ary, idx):
+    """Wake every thread sleeping in :func:`futex_wait` on ``ary[idx]`` (Linux; nothing elsewhere)."""
+    sig = types.void(ary, idx)
+
+    def codegen(context, builder, sig, args):
+        if _FUTEX:
+            _futex(context, builder, sig.args[0], args[0], args[1], _FUTEX_WAKE_PRIVATE,
+                   ir.Constant(ir.IntType(32), 0x7FFFFFFF))
+        return context.get_dummy_value()
+
+    return sig, codegen
+
+
 @inline
 def _wait_round(k):
+    # spin while the wait is as short as the imbalance of two running threads, then give
+    # the core away: first by yielding, then by sleeping between looks
     if k < SPIN_PAUSES:
         cpu_relax()
-    else:
+    elif k < SPIN_PAUSES + YIELDS:
         yield_core()
+    else:
+        sleep_us(SLEEP_US)
 
 
 @inline
@@ -169,19 +251,29 @@ def barrier(sync, nthreads):
     g = load_acquire(sync, GENERATION)
     if atomic_add(sync, COUNT, 1) == nthreads - 1:
         sync[COUNT] = 0
-        store_release(sync, GENERATION, g + 1)
+        # read-modify-writes (sequentially consistent): a waiter that counted itself among
+        # the sleepers before this is seen here, one that did it after sees the new generation
+        atomic_add(sync, GENERATION, 1)
+        if atomic_add(sync, SLEEPERS, 0) > 0:
+            futex_wake(sync, GENERATION)
     else:
         k = 0
         while load_acquire(sync, GENERATION) == g:
-            _wait_round(k)
-            k += 1
+            if k < SPIN_PAUSES + YIELDS:
+                _wait_round(k)
+                k += 1
+                continue
+            atomic_add(sync, SLEEPERS, 1)
+            while load_acquire(sync, GENERATION) == g:
+                futex_wait(sync, GENERATION, g)
+            atomic_add(sync, SLEEPERS, -1)
 
 
 @inline
 def rendezvous(sync, nthreads):
     """All ``nthreads`` iterations running at once? True when they all arrived, False if aborted.
 
-    An iteration that waits more than :data:`RENDEZVOUS_YIELDS` yields for the others marks
+    An iteration that waits more than :data:`RENDEZVOUS_SLEEPS` sleeps for the others marks
     the sync array aborted (they cannot be running: the ``prange`` put two iterations on one
     thread); an iteration arriving after that sees the mark and returns False too.
     """
@@ -195,7 +287,7 @@ def rendezvous(sync, nthreads):
             return True
         if seen < 0:
             return False
-        if k >= SPIN_PAUSES + RENDEZVOUS_YIELDS:
+        if k >= SPIN_PAUSES + YIELDS + RENDEZVOUS_SLEEPS:
             if atomic_cas(sync, ARRIVE, seen, _ABORTED):
                 return False
         _wait_round(k)
