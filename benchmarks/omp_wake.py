@@ -3,9 +3,10 @@
     python benchmarks/omp_wake.py                          # passive, ROCKFILL_OMP_SPIN=1, libgomp's default
     python benchmarks/omp_wake.py --spincount 1000,30000   # + other GOMP_SPINCOUNT values (policy ACTIVE)
 
-A time step on several threads is one parallel launch (``rockfill.dem.kernels.step``) after a
-serial part on the calling thread (the contacts joining two slabs, the servo, the Python around
-the kernels). While the calling thread works alone, the other threads either sleep (rockfill's
+A time step run on its own on several threads (``until`` runs, other force kernels; most steps
+now run in bursts, one launch for many steps, ``rockfill.dem.kernels.step.slab_bursts``) is one
+parallel launch after a serial part on the calling thread (the contacts joining two slabs, the
+servo, the Python around the kernels). While the calling thread works alone, the other threads either sleep (rockfill's
 default, ``OMP_WAIT_POLICY=PASSIVE``) and must be woken at the next launch, or spin for
 ``GOMP_SPINCOUNT`` rounds first and are still awake if the pause was shorter. This script times
 an empty two-thread ``prange`` launched after a pause of ``--gaps`` µs of work on the calling

@@ -25,10 +25,10 @@ from rockfill.dem.kernels import detect as KD
 from rockfill.dem.kernels import forces as KF
 from rockfill.dem.kernels.integrate import (LEAP_SCRATCH, chunked_kinetic, leap_stage, leapfrog, leapfrog_serial,
                                             move_walls, p_wave_step)
-from rockfill.dem.kernels.step import (BURST_NONFINITE, BURST_REBUILD, joining_rows, serial_bursts, slab_bursts,
-                                       slab_steps)
+from rockfill.dem.kernels.step import (BURST_NONFINITE, BURST_REBUILD, joining_rows, serial_bursts, servo_walls,
+                                       slab_bursts, slab_steps)
 from rockfill.dem.kernels.sync import aborted, new_sync
-from rockfill.dem.portable import cube, dot3
+from rockfill.dem.portable import cube
 from rockfill.dem.laws.linear import LinearLaw
 from rockfill.dem.materials import Material, pack_materials
 from rockfill.dem.recorders import Recorder
@@ -636,18 +636,10 @@ class Scene:
         return b
 
     def _servo(self, dt):
-        w = self.wall_arrays
-        for k, wall in enumerate(self.walls):
-            s = wall.servo
-            if s is None:
-                continue
-            a = w.axis[k]
-            fn = -dot3(w.force[k], a)  # push of the spheres on the wall, along -a
-            err = s.target_stress * wall.area() - fn
-            kw = float(self._wall_k[k])
-            v = s.max_speed * math.copysign(1.0, err) if kw <= 0.0 else s.gain * err / (kw * dt)
-            v = min(max(v, -s.max_speed), s.max_speed)
-            w.velocity[k] = v * a
+        on, target, vmax, gain = self._servo_arrays()
+        if on.shape[0]:
+            w = self.wall_arrays
+            servo_walls(w.axis, w.velocity, w.force, self._wall_k, on, target, vmax, gain, dt)
 
     def _one_step(self, keep=True):
         """One step; ``keep=False`` leaves the contacts' ``fn``, ``cpoint``, ``force`` unwritten (see :meth:`run`)."""

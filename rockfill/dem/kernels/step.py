@@ -1,4 +1,4 @@
-"""One parallel launch per step: each slab's contact, wall and bond forces, then its integration.
+"""One parallel launch per step or per burst of steps: each slab's contact, wall and bond forces, then its integration.
 
 On several threads a step used to launch two parallel kernels, the slabs' contact forces
 (:func:`~rockfill.dem.kernels.forces.pair_forces_slabs`) and the leapfrog
@@ -155,10 +155,12 @@ def _zero_rows(members, lo, hi, join_rows, want, out_f, out_t):
 
 @inline
 def _servo_walls(wall_axis, wall_vel, wall_force, wall_k, servo, dt):
-    """The wall speeds for the next step from this step's wall forces, as :meth:`Scene._servo`.
+    """The wall speeds for the next step from this step's wall forces (bursts and single steps).
 
-    ``servo = (on, target_force, max_speed, gain)`` per wall; the same operations in the
-    same order as the Python method, so the speeds are bit-identical.
+    ``servo = (on, target_force, max_speed, gain)`` per wall, ``target_force = σ·A``. A servo
+    wall moves along its normal ``a`` at ``v = g (F_target - F_n)/(k_w dt)``, clipped to the
+    maximum speed (at the maximum speed towards the target while no sphere touches it,
+    ``k_w = 0``); ``F_n = -F·a`` is the push of the spheres, ``k_w`` their summed stiffness.
     """
     on, target, vmax, gain = servo
     for k in range(on.shape[0]):
@@ -177,6 +179,12 @@ def _servo_walls(wall_axis, wall_vel, wall_force, wall_k, servo, dt):
             wall_vel[k, 0] = v * a0
             wall_vel[k, 1] = v * a1
             wall_vel[k, 2] = v * a2
+
+
+@kernel
+def servo_walls(wall_axis, wall_vel, wall_force, wall_k, on, target, vmax, gain, dt):
+    """The servo walls' speeds for the next step (:func:`_servo_walls`), for the scene's single steps."""
+    _servo_walls(wall_axis, wall_vel, wall_force, wall_k, (on, target, vmax, gain), dt)
 
 
 @inline
