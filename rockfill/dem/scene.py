@@ -14,6 +14,7 @@ The Python loop only calls kernels; no loop over spheres or contacts runs in Pyt
 from __future__ import annotations
 
 import math
+import time
 import warnings
 
 import numba
@@ -137,7 +138,8 @@ class Scene:
     max_burst : int
         Most steps :meth:`run` hands to one kernel call (default 1000; 1: one call a step).
         A burst ends anyway at the next step after which something runs: a recorder, a
-        checkpoint, the energy check, a rebuild of the contact list, an erased bond. The
+        checkpoint, the energy check, a rebuild of the contact list, an erased bond, and
+        lasts about :attr:`BURST_SECONDS` at most (Ctrl-C is seen between two calls). The
         results do not depend on it.
     """
 
@@ -148,6 +150,9 @@ class Scene:
     #: 93-127 / 69-80 / 154-163, 2000 spheres 216-221 / 140-174 / 224-237, 4000 spheres
     #: 471-491 / 246-274 / 384. From 2000 on, two threads are not slower either way.
     SERIAL_BELOW = 2000
+    #: a burst of steps lasts about this long at most [s], from the time a step took in the
+    #: last one: an interrupt (Ctrl-C) waits for the kernel call to return
+    BURST_SECONDS = 0.25
     #: ``slabs`` for runs whose results must not depend on the machine: the default follows
     #: its core count, and the slab count sets the order of the force sums (round-off)
     PORTABLE_SLABS = 2
@@ -218,6 +223,7 @@ class Scene:
         #: most steps one kernel call runs (:meth:`run`); 1: one call per step
         self.max_burst = 1000
         self._burst_ok = True  # False once a burst found its threads not running at once
+        self._step_seconds = 0.0  # wall time a step took in the last burst
 
     # ------------------------------------------------------------------ bodies
     def add_spheres(self, pos, radius, material=0, *, vel=None, angvel=None, mass=None, fixed=0,
@@ -587,6 +593,7 @@ class Scene:
         bond_law, bonds = self.bonds.burst_args(self) if self.force_kernels else (None, None)
         clock = (int(self.step_count), float(self.time))
         result = np.zeros(3, np.int64)
+        t0 = time.perf_counter()
         if self._serial:
             burst = (np.int64(nsteps), bool(keep_last), float(self.skin), np.int64(1))
             serial_bursts(self.law, p.pos, p.vel, p.angvel, p.orient, p.radius, p.mass, p.material, self._mats, c.i,
@@ -615,6 +622,7 @@ class Scene:
             chunked_kinetic(self._ke, self._slab_parts, self._integ)
         self._sum_wall_forces()
         done = int(result[0])
+        self._step_seconds = (time.perf_counter() - t0) / max(done, 1)
         self.step_count += done
         for _ in range(done):
             self.time += dt  # step by step: the same sum as single steps
@@ -629,6 +637,8 @@ class Scene:
     def _burst_span(self, left, recorders, checkpoint_every):
         """Steps the next kernel call may run: up to the next step where anything runs between steps."""
         b = min(self.max_burst, left)
+        if self._step_seconds > 0.0:
+            b = min(b, max(1, int(self.BURST_SECONDS / self._step_seconds)))
         s = self.step_count
         for every in [r.every for r in recorders] + [self.check_every] + [checkpoint_every] * (
                 checkpoint_every is not None):

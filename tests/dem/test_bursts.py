@@ -114,3 +114,12 @@ def test_a_barrier_waiter_that_slept_is_woken_and_sees_what_the_other_wrote():
     finally:
         numba.set_num_threads(old)
     assert out[:, 2].tolist() == [0, 0] and s[SLEEPERS] == 0
+
+
+def test_a_burst_is_cut_to_the_time_budget_from_the_last_step_time():
+    s = _scene(1, 1000)
+    s.check_every = 1000
+    s._step_seconds = s.BURST_SECONDS / 40  # as if a step had taken 1/40 of the budget
+    assert s._burst_span(1000, [], None) == 40
+    s._step_seconds = 10 * s.BURST_SECONDS  # a huge scene: one step a call
+    assert s._burst_span(1000, [], None) == 1
