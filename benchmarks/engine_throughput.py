@@ -22,6 +22,9 @@ Two scenes (``--scenes``), each in a box of planes whose top plane moves down:
   compaction) to porosity 0.38, ≈2.9 contacts per sphere; built once per seed and cached
   in ``$TMPDIR/rockfill-bench/`` so that rockfill and YADE load the same spheres.
 
+``Scene.run`` runs the steps in bursts, one kernel call each, up to the energy check every 100
+steps; ``--max-burst 1`` gives one call a step (the engine before bursts) for a comparison.
+
 Rows are sorted by ``Scene.sort_spatially`` before the run, for both codes: in layers of
 cells one diameter wide by default, ``--order morton`` along a Morton curve, ``--order none``
 (or ``--no-sort``) in the packs' order (the FCC pack's is its lattice order, the random
@@ -196,8 +199,10 @@ def build_scene(law_name, n, threads, scene="fcc", skin_factor=None, sort="layer
     return s, pos, rad, lo, hi
 
 
-def time_rockfill(law_name, n, threads, steps, repeat=1, scene="fcc", sort="layers"):
+def time_rockfill(law_name, n, threads, steps, repeat=1, scene="fcc", sort="layers", max_burst=None):
     s, *_ = build_scene(law_name, n, threads, scene, sort=sort)
+    if max_burst is not None:
+        s.max_burst = max_burst
     s.run(20)  # compile / warm up, first list build
     b0 = s.detector.builds
     wall = cpu = math.inf
@@ -290,7 +295,7 @@ def time_yade(law_name, n, threads, steps, skin, dt, repeat=1, scene="fcc", sort
 
 def measure_round(a, law, n, thr, steps, scene):
     """One round: rockfill, then YADE (unless ``--no-yade``), then LAMMPS (``--lammps``, one thread)."""
-    out = {"rockfill": time_rockfill(law, n, thr, steps, a.repeat, scene, a.sort)}
+    out = {"rockfill": time_rockfill(law, n, thr, steps, a.repeat, scene, a.sort, a.max_burst)}
     r = out["rockfill"]
     use_lammps = a.lammps and thr == 1
     if a.no_yade and not use_lammps:
@@ -348,6 +353,8 @@ def main(argv=None):
     ap.add_argument("--order", choices=("layers", "morton", "none"), default="layers",
                     help="row order of the spheres, for both codes (Scene.sort_spatially; none: the packs' order)")
     ap.add_argument("--no-sort", action="store_true", help="the same as --order none")
+    ap.add_argument("--max-burst", type=int, default=None,
+                    help="most steps per kernel call (Scene.max_burst; 1: one call a step, as before bursts)")
     a = ap.parse_args(argv)
     a.sort = False if (a.no_sort or a.order == "none") else a.order
     if a.lammps:
@@ -366,7 +373,9 @@ def main(argv=None):
     import numba
 
     print(f"rockfill DEM throughput: N≈{n}, {steps} steps, numba {numba.__version__}, {os.cpu_count()} CPUs, "
-          f"load average {os.getloadavg()[0]:.2f}, rows {'as built' if not a.sort else f'in {a.sort} order'}")
+          f"load average {os.getloadavg()[0]:.2f}, rows {'as built' if not a.sort else f'in {a.sort} order'}, "
+          + ("one kernel call a step" if a.max_burst == 1 else
+             f"bursts of up to {a.max_burst or 'Scene.max_burst'} steps"))
     print("contacts: sphere-sphere + sphere-wall (YADE's real interactions); M/s: million contact updates per "
           "wall-clock second; M/CPU-s: per process CPU second")
     head = (f"{'scene':6} {'engine':8} {'law':7} {'thr':>3} {'contacts':>9} {'steps/s':>9} {'Mpart-st/s':>10} "
