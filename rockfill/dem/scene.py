@@ -607,7 +607,7 @@ class Scene:
             members, mstarts = self._members
             nthr = max(1, min(numba.get_num_threads(), ns))
             burst = (np.int64(nsteps), bool(keep_last), float(self.skin), np.int64(nthr))
-            sync = new_sync()
+            sync = new_sync(nthr)
             slab_bursts(self.law, p.pos, p.vel, p.angvel, p.radius, p.mass, p.material, self._mats, c.i, c.j, c.real,
                         c.params, c.delta, c.normal, c.cpoint, c.fn, c.fs_el, c.force, order, starts,
                         self._join_rows, walls, wall_pairs, worder, wstarts, members, mstarts, p.force, p.torque,

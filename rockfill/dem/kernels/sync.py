@@ -43,7 +43,8 @@ COUNT = 8
 GENERATION = 16
 STOP = 24
 SLEEPERS = 32
-SYNC_SIZE = 40
+SPINS = 40  # this burst's pause rounds before a waiter gives its core away (new_sync)
+SYNC_SIZE = 48
 
 #: ``pause`` rounds before a waiting thread gives its core away (~27 ns each here: about the
 #: 0.1 ms a thread waits at a barrier when both run, one slab finishing before the other)
@@ -78,9 +79,24 @@ if os.name == "posix":
 _FUTEX = _POSIX and _SYS_FUTEX is not None
 
 
-def new_sync() -> np.ndarray:
-    """A zeroed sync array for one burst kernel call."""
-    return np.zeros(SYNC_SIZE, np.int64)
+def new_sync(nthreads: int = 1) -> np.ndarray:
+    """A zeroed sync array for one burst kernel call on ``nthreads`` threads.
+
+    Its waiters spin :data:`SPIN_PAUSES` rounds before they give the core away, or none when
+    the threads outnumber the cores this process may run on: then a waiter spins on a core
+    that a thread of its own burst needs (libgomp throttles its spinning the same way).
+    """
+    s = np.zeros(SYNC_SIZE, np.int64)
+    s[SPINS] = SPIN_PAUSES if nthreads <= usable_cores() else 0
+    return s
+
+
+def usable_cores() -> int:
+    """Cores this process may run on (its CPU affinity where the OS tells it)."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except (AttributeError, OSError):
+        return os.cpu_count() or 1
 
 
 def _element(context, builder, aryty, ary, idx):
@@ -231,12 +247,12 @@ def futex_wake(typingctx, ary, idx):
 
 
 @inline
-def _wait_round(k):
+def _wait_round(k, spins):
     # spin while the wait is as short as the imbalance of two running threads, then give
     # the core away: first by yielding, then by sleeping between looks
-    if k < SPIN_PAUSES:
+    if k < spins:
         cpu_relax()
-    elif k < SPIN_PAUSES + YIELDS:
+    elif k < spins + YIELDS:
         yield_core()
     else:
         sleep_us(SLEEP_US)
@@ -249,6 +265,7 @@ def barrier(sync, nthreads):
     What any thread wrote before the barrier is visible to all after it.
     """
     g = load_acquire(sync, GENERATION)
+    spins = sync[SPINS]
     if atomic_add(sync, COUNT, 1) == nthreads - 1:
         sync[COUNT] = 0
         # read-modify-writes (sequentially consistent): a waiter that counted itself among
@@ -259,8 +276,8 @@ def barrier(sync, nthreads):
     else:
         k = 0
         while load_acquire(sync, GENERATION) == g:
-            if k < SPIN_PAUSES + YIELDS:
-                _wait_round(k)
+            if k < spins + YIELDS:
+                _wait_round(k, spins)
                 k += 1
                 continue
             atomic_add(sync, SLEEPERS, 1)
@@ -280,6 +297,7 @@ def rendezvous(sync, nthreads):
     n = atomic_add(sync, ARRIVE, 1) + 1
     if n <= 0:
         return False
+    spins = sync[SPINS]
     k = 0
     while True:
         seen = load_acquire(sync, ARRIVE)
@@ -287,10 +305,10 @@ def rendezvous(sync, nthreads):
             return True
         if seen < 0:
             return False
-        if k >= SPIN_PAUSES + YIELDS + RENDEZVOUS_SLEEPS:
+        if k >= spins + YIELDS + RENDEZVOUS_SLEEPS:
             if atomic_cas(sync, ARRIVE, seen, _ABORTED):
                 return False
-        _wait_round(k)
+        _wait_round(k, spins)
         k += 1
 
 
