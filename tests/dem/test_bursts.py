@@ -123,3 +123,11 @@ def test_a_burst_is_cut_to_the_time_budget_from_the_last_step_time():
     assert s._burst_span(1000, [], None) == 40
     s._step_seconds = 10 * s.BURST_SECONDS  # a huge scene: one step a call
     assert s._burst_span(1000, [], None) == 1
+
+
+def test_waiters_do_not_spin_when_the_threads_outnumber_the_cores():
+    from rockfill.dem.kernels.sync import SPIN_PAUSES, SPINS, new_sync, usable_cores
+
+    assert new_sync(1)[SPINS] == SPIN_PAUSES
+    assert new_sync(usable_cores())[SPINS] == SPIN_PAUSES
+    assert new_sync(usable_cores() + 1)[SPINS] == 0
