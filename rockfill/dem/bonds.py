@@ -287,9 +287,10 @@ class Bonds:
             # the same order as the serial kernel
             gone = KB.bond_forces_scatter(*args, order[:starts[1]], p.force, p.torque)
             gone += KB.bond_forces_slabs(*args, order, starts, p.force, p.torque)
-        self._erased(scene, gone)
+        self.erased(scene, gone)
 
-    def _erased(self, scene, gone):
+    def erased(self, scene, gone):
+        """``gone`` bonds were erased: they go back to contact detection at the next step."""
         if gone:
             # erased pairs go back to contact detection at the next step
             self._update_excluded()
@@ -303,34 +304,28 @@ class Bonds:
         hand ``bonds`` and that number to :meth:`slab_step_end` after the kernel.
         """
         p = scene.particles
-        self._check_balls(scene)
-        order, starts = self._sum_order(scene)
-        rows = self._rows()
+        law, bonds = self.burst_args(scene)
+        order, starts, rows = bonds[1], bonds[2], bonds[4:]
         # empty force arrays: the bonds' rows only, no sums onto the balls
-        gone = KB.bond_forces_scatter(self.law, p.pos, p.vel, p.angvel, p.radius, *rows, scene.step_count,
+        gone = KB.bond_forces_scatter(law, p.pos, p.vel, p.angvel, p.radius, *rows, scene.step_count,
                                       scene.time, scene.dt, order[:starts[1]], _NO_SUMS, _NO_SUMS)
-        per_slab = np.zeros(starts.shape[0] - 2, np.int64)
-        bonds = (scene._slab_label, order, starts, per_slab, *rows)
-        return self.law, bonds, (scene.step_count, scene.time), int(gone)
+        return law, bonds, (scene.step_count, scene.time), int(gone)
 
     def burst_args(self, scene):
-        """``(bond_law, bonds)`` for the scene's burst kernels (:meth:`Scene._burst`).
+        """``(bond_law, bonds)`` for the step kernels: ``bonds = (slab labels, order, starts, per-slab erase counters, *rows)``.
 
-        ``bonds`` as :meth:`slab_step_start` returns it, with the full order in ``bonds[1]``
-        (the one-thread burst takes it all) and per-slab erase counters; the joining bonds
-        are computed inside the burst. Hand the number erased back to :meth:`erased`.
+        ``order`` lists the bonds that join two slabs, then each slab's (``starts``); the
+        one-thread burst takes all of it. The burst kernels compute the joining bonds
+        themselves, :meth:`slab_step_start` before its launch. Hand the number erased back
+        to :meth:`erased`.
         """
         self._check_balls(scene)
         order, starts = self._sum_order(scene)
         return self.law, (scene._slab_label, order, starts, np.zeros(starts.shape[0] - 2, np.int64), *self._rows())
 
-    def erased(self, scene, gone):
-        """``gone`` bonds were erased: they go back to contact detection at the next step."""
-        self._erased(scene, gone)
-
     def slab_step_end(self, scene, bonds, joining_gone):
         """After the one-launch step: hand the bonds erased in it back to contact detection."""
-        self._erased(scene, joining_gone + int(bonds[3].sum()))
+        self.erased(scene, joining_gone + int(bonds[3].sum()))
 
     # -- results
     def counts(self) -> dict:
