@@ -81,6 +81,10 @@ def layer_order(pos: np.ndarray, cell: float) -> np.ndarray:
     return np.argsort(key, kind="stable").astype(np.int64)
 
 
+#: the servo kernel's arrays for a scene without servos (never written, so shared)
+_NO_SERVO = (np.zeros(0, np.uint8), np.zeros(0), np.zeros(0), np.zeros(0))
+
+
 def _num(v, src, name, *, positive=False, nonneg=False):
     if not isinstance(v, (int, float, np.integer, np.floating)) or not math.isfinite(v):
         raise InputError("must be a finite number", source=src, field=name, value=v)
@@ -509,11 +513,16 @@ class Scene:
 
     def _sum_wall_forces(self):
         w, wc = self.wall_arrays, self.wall_pairs
-        if w.kind.shape[0]:
-            nw = w.kind.shape[0]
-            if self._wall_k.shape[0] != nw:
-                self._wall_k = np.zeros(nw)
-            KF.sum_wall_forces(wc.j, wc.real, wc.force, wc.fn, wc.delta, nw, w.force, self._wall_k)
+        nw = w.kind.shape[0]
+        if nw:
+            KF.sum_wall_forces(wc.j, wc.real, wc.force, wc.fn, wc.delta, nw, w.force, self._wall_stiffness())
+
+    def _wall_stiffness(self):
+        """The walls' summed contact stiffness [N/m] (``sum_wall_forces`` fills it), sized to the walls."""
+        nw = self.wall_arrays.kind.shape[0]
+        if self._wall_k.shape[0] != nw:
+            self._wall_k = np.zeros(nw)
+        return self._wall_k
 
     def _slab_scratch(self, ns):
         """The slab kernels' per-sphere kinetic energies, staging rows and per-slab parts, sized."""
@@ -559,9 +568,9 @@ class Scene:
         self._sum_wall_forces()
 
     def _servo_arrays(self):
-        """``(on, target force, max speed, gain)`` per wall for the burst kernels; empty without servos."""
+        """``(on, target force, max speed, gain)`` per wall for the servo kernel; empty without servos."""
         if not any(wall.servo is not None for wall in self.walls):
-            return (np.zeros(0, np.uint8), np.zeros(0), np.zeros(0), np.zeros(0))
+            return _NO_SERVO
         on = np.array([wall.servo is not None for wall in self.walls], np.uint8)
         target = np.array([wall.servo.target_stress * wall.area() if wall.servo else 0.0 for wall in self.walls])
         vmax = np.array([wall.servo.max_speed if wall.servo else 0.0 for wall in self.walls])
@@ -583,16 +592,13 @@ class Scene:
         dt = self.dt
         p, c, w = self.particles, self.pairs, self.wall_arrays
         order, starts = self._sum_order
-        nw = w.kind.shape[0]
-        if self._wall_k.shape[0] != nw:
-            self._wall_k = np.zeros(nw)
         walls, wall_pairs = self._wall_tuples()
         worder, wstarts = self._wall_order
-        sums, servo = (w.force, self._wall_k), self._servo_arrays()
+        sums, servo = (w.force, self._wall_stiffness()), self._servo_arrays()
         # only bonds can be in force_kernels here (see run)
         bond_law, bonds = self.bonds.burst_args(self) if self.force_kernels else (None, None)
         clock = (int(self.step_count), float(self.time))
-        result = np.zeros(3, np.int64)
+        result, end_time = np.zeros(3, np.int64), np.zeros(1)
         t0 = time.perf_counter()
         if self._serial:
             burst = (np.int64(nsteps), bool(keep_last), float(self.skin), np.int64(1))
@@ -600,7 +606,7 @@ class Scene:
                           c.j, c.real, c.params, c.delta, c.normal, c.cpoint, c.fn, c.fs_el, c.force, order, walls,
                           wall_pairs, worder, p.force, p.torque, p.ext_force, p.inertia, p.fixed, self.gravity,
                           self.damping, dt, self._ref_pos, self.track_orientation, self._stage, self._integ, sums,
-                          servo, w.ref_point, bond_law, bonds, clock, burst, result)
+                          servo, w.ref_point, bond_law, bonds, clock, burst, result, end_time)
         else:
             ns = starts.shape[0] - 2
             self._slab_scratch(ns)
@@ -613,7 +619,7 @@ class Scene:
                         self._join_rows, walls, wall_pairs, worder, wstarts, members, mstarts, p.force, p.torque,
                         p.ext_force, p.inertia, p.fixed, self.gravity, self.damping, dt, self._ref_pos,
                         self._slab_stage, self._ke, self._slab_parts, sums, servo, w.ref_point, bond_law, bonds,
-                        clock, burst, sync, result)
+                        clock, burst, sync, result, end_time)
             if aborted(sync):
                 warnings.warn("rockfill: the threads of a burst did not run at once; one launch per step from "
                               "here on", RuntimeWarning, stacklevel=3)
@@ -624,8 +630,8 @@ class Scene:
         done = int(result[0])
         self._step_seconds = (time.perf_counter() - t0) / max(done, 1)
         self.step_count += done
-        for _ in range(done):
-            self.time += dt  # step by step: the same sum as single steps
+        if done:
+            self.time = float(end_time[0])  # dt added step by step in the kernel, as single steps add it
         if result[2]:
             self.bonds.erased(self, int(result[2]))
         if result[1] == BURST_NONFINITE:
@@ -634,13 +640,13 @@ class Scene:
             self._need_rebuild = True
         return done
 
-    def _burst_span(self, left, recorders, checkpoint_every):
+    def _burst_span(self, left, checkpoint_every):
         """Steps the next kernel call may run: up to the next step where anything runs between steps."""
         b = min(self.max_burst, left)
         if self._step_seconds > 0.0:
             b = min(b, max(1, int(self.BURST_SECONDS / self._step_seconds)))
         s = self.step_count
-        for every in [r.every for r in recorders] + [self.check_every] + [checkpoint_every] * (
+        for every in [r.every for r in self.recorders] + [self.check_every] + [checkpoint_every] * (
                 checkpoint_every is not None):
             b = min(b, every - s % every)
         return b
@@ -649,7 +655,7 @@ class Scene:
         on, target, vmax, gain = self._servo_arrays()
         if on.shape[0]:
             w = self.wall_arrays
-            servo_walls(w.axis, w.velocity, w.force, self._wall_k, on, target, vmax, gain, dt)
+            servo_walls(w.axis, w.velocity, w.force, self._wall_stiffness(), on, target, vmax, gain, dt)
 
     def _one_step(self, keep=True):
         """One step; ``keep=False`` leaves the contacts' ``fn``, ``cpoint``, ``force`` unwritten (see :meth:`run`)."""
@@ -761,8 +767,7 @@ class Scene:
                     break
                 b = 1
                 if bursts and self._burst_ok and self._energy_scale >= 0 and self.max_burst > 1:
-                    b = self._burst_span(limit - done, self.recorders,
-                                         checkpoint_every if checkpoint is not None else None)
+                    b = self._burst_span(limit - done, checkpoint_every if checkpoint is not None else None)
                 nxt = self.step_count + b
                 due = [r for r in self.recorders if nxt % r.every == 0]
                 ckpt_due = checkpoint is not None and nxt % checkpoint_every == 0

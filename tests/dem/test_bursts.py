@@ -46,13 +46,14 @@ def test_the_burst_span_ends_at_the_next_step_something_runs_after():
     s = _scene(1, 1000)
     s.check_every = 100
     s.step_count = 37
-    rec = [type("R", (), {"every": 25})()]
-    assert s._burst_span(1000, rec, None) == 13  # step 50: the recorder
-    assert s._burst_span(1000, rec, 40) == 3  # step 40: a checkpoint
-    assert s._burst_span(5, rec, None) == 5  # the end of the call
-    assert s._burst_span(1000, [], None) == 63  # step 100: the energy check
+    s.add_recorder(lambda scene: None, every=25)
+    assert s._burst_span(1000, None) == 13  # step 50: the recorder
+    assert s._burst_span(1000, 40) == 3  # step 40: a checkpoint
+    assert s._burst_span(5, None) == 5  # the end of the call
+    s.recorders.clear()
+    assert s._burst_span(1000, None) == 63  # step 100: the energy check
     s.max_burst = 7
-    assert s._burst_span(1000, [], None) == 7
+    assert s._burst_span(1000, None) == 7
 
 
 @pytest.mark.skipif(numba.config.NUMBA_NUM_THREADS < 2, reason="needs 2 threads")
@@ -69,9 +70,9 @@ def test_a_burst_whose_threads_cannot_all_run_falls_back_to_single_steps(monkeyp
 
     def three_iterations(*a):
         # the scene asks for min(2 threads, 3 slabs) iterations; ask for 3
-        nsteps, keep, skin, _ = a[-3]
+        nsteps, keep, skin, _ = a[-4]  # (..., burst, sync, result, end_time)
         calls.append(nsteps)
-        real(*a[:-3], (nsteps, keep, skin, np.int64(3)), *a[-2:])
+        real(*a[:-4], (nsteps, keep, skin, np.int64(3)), *a[-3:])
 
     monkeypatch.setattr(scene_mod, "slab_bursts", three_iterations)
     with pytest.warns(RuntimeWarning, match="did not run at once"):
@@ -120,9 +121,9 @@ def test_a_burst_is_cut_to_the_time_budget_from_the_last_step_time():
     s = _scene(1, 1000)
     s.check_every = 1000
     s._step_seconds = s.BURST_SECONDS / 40  # as if a step had taken 1/40 of the budget
-    assert s._burst_span(1000, [], None) == 40
+    assert s._burst_span(1000, None) == 40
     s._step_seconds = 10 * s.BURST_SECONDS  # a huge scene: one step a call
-    assert s._burst_span(1000, [], None) == 1
+    assert s._burst_span(1000, None) == 1
 
 
 def test_waiters_do_not_spin_when_the_threads_outnumber_the_cores():

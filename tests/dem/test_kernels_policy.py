@@ -116,7 +116,7 @@ def test_one_launch_step_equals_the_two_kernel_step_and_the_serial_one(monkeypat
     launches, bursts = [], []
     real_slab_steps, real_bursts = scene_mod.slab_steps, scene_mod.slab_bursts
     monkeypatch.setattr(scene_mod, "slab_steps", lambda *a: launches.append(1) or real_slab_steps(*a))
-    monkeypatch.setattr(scene_mod, "slab_bursts", lambda *a: bursts.append(a[-3][0]) or real_bursts(*a))
+    monkeypatch.setattr(scene_mod, "slab_bursts", lambda *a: bursts.append(a[-4][0]) or real_bursts(*a))
 
     def run(threads, force_kernel, burst=False):
         pos, rad = lattice_spheres(6, 0.01, 0.0051, 0.02, seed=5)

@@ -143,11 +143,11 @@ def joining_rows(order, nj, ci, cj, n):
 
 
 @inline
-def _zero_rows(members, lo, hi, join_rows, want, out_f, out_t):
-    """Zero the force and torque rows of ``members[lo:hi]`` whose ``join_rows`` flag is ``want``."""
+def _zero_rows(members, lo, hi, join_rows, out_f, out_t):
+    """Zero the force and torque rows of ``members[lo:hi]`` that no joining contact touches."""
     for k in range(lo, hi):
         p = members[k]
-        if join_rows[p] == want:
+        if join_rows[p] == 0:
             for a in range(3):
                 out_f[p, a] = 0.0
                 out_t[p, a] = 0.0
@@ -218,7 +218,7 @@ def _after_step(k, nsteps, dm, nb, gone, walls, wall_pairs, wall_sums, servo, wa
 def slab_bursts(law, pos, vel, angvel, radius, mass, material, mats, ci, cj, real, params, deltas, normal, cpoint,
                 fn_a, fs_el, force, order, starts, join_rows, walls, wall_pairs, wall_order, wall_starts, members,
                 member_starts, out_f, out_t, ext_force, inertia, fixed, gravity, damping, dt, ref_pos, stage, ke,
-                parts, wall_sums, servo, wall_ref, bond_law, bonds, clock, burst, sync, result):
+                parts, wall_sums, servo, wall_ref, bond_law, bonds, clock, burst, sync, result, end_time):
     """Up to ``nsteps`` steps of :func:`slab_steps` in one parallel launch, the threads kept together.
 
     ``burst = (nsteps, keep_last, skin, nthreads)``: the contacts keep their outputs on the
@@ -239,7 +239,8 @@ def slab_bursts(law, pos, vel, angvel, radius, mass, material, mats, ci, cj, rea
     bit-identical to as many one-launch steps. ``servo = (on, target_force, max_speed,
     gain)`` per wall, ``wall_sums = (wall force, wall stiffness)`` (the scene's);
     ``bonds`` as for :func:`slab_steps` (or ``None``) and ``clock = (step, time)`` before
-    the burst. The kinetic energy and the wall sums of the last step are left to the caller
+    the burst; ``end_time[0]`` receives the time after it (``time + dt`` added step by step,
+    as the scene adds it). The kinetic energy and the wall sums of the last step are left to the caller
     (:func:`~rockfill.dem.kernels.integrate.chunked_kinetic`,
     :func:`~rockfill.dem.kernels.forces.sum_wall_forces`), as after :func:`slab_steps`.
     If the iterations do not all run at once, :func:`~rockfill.dem.kernels.sync.rendezvous`
@@ -251,30 +252,31 @@ def slab_bursts(law, pos, vel, angvel, radius, mass, material, mats, ci, cj, rea
                       normal, cpoint, fn_a, fs_el, force, order, starts, join_rows, walls, wall_pairs, wall_order,
                       wall_starts, members, member_starts, out_f, out_t, ext_force, inertia, fixed, gravity, damping,
                       dt, ref_pos, stage, ke, parts, wall_sums, servo, wall_ref, bond_law, bonds, clock, burst, sync,
-                      result)
+                      result, end_time)
 
 
 @shared
 def _burst_thread(law, t, pos, vel, angvel, radius, mass, material, mats, ci, cj, real, params, deltas, normal, cpoint,
                   fn_a, fs_el, force, order, starts, join_rows, walls, wall_pairs, wall_order, wall_starts, members,
                   member_starts, out_f, out_t, ext_force, inertia, fixed, gravity, damping, dt, ref_pos, stage, ke,
-                  parts, wall_sums, servo, wall_ref, bond_law, bonds, clock, burst, sync, result):
+                  parts, wall_sums, servo, wall_ref, bond_law, bonds, clock, burst, sync, result, end_time):
     """Iteration ``t`` of :func:`slab_bursts` (compiled once, not inlined into the ``prange``)."""
     nsteps, keep_last, skin, nthreads = burst
     if not rendezvous(sync, nthreads):
         return
     ns = starts.shape[0] - 2
     step, time = clock
+    no_sums = np.empty((0, 3))
     gone = 0
     if t == 0:
         gone = _joining(law, order, starts[1], pos, vel, angvel, radius, mass, material, mats, ci, cj, real, params,
                         deltas, normal, cpoint, fn_a, fs_el, force, dt, keep_last and nsteps == 1, out_f, out_t,
-                        bond_law, bonds, step, time)
+                        bond_law, bonds, step, time, no_sums)
     barrier(sync, nthreads)
     for k in range(nsteps):
         keep = keep_last and k + 1 == nsteps
         for s in range(t, ns, nthreads):
-            _zero_rows(members, member_starts[s + 1], member_starts[s + 2], join_rows, 0, out_f, out_t)
+            _zero_rows(members, member_starts[s + 1], member_starts[s + 2], join_rows, out_f, out_t)
             # without bonds the clock is None, as slab_steps gets it: the same compiled body
             if bonds is None:
                 _slab_step(law, s, pos, vel, angvel, radius, mass, material, mats, ci, cj, real, params, deltas,
@@ -287,7 +289,10 @@ def _burst_thread(law, t, pos, vel, angvel, radius, mass, material, mats, ci, cj
                            wall_starts, members, member_starts, out_f, out_t, ext_force, inertia, fixed, gravity,
                            damping, dt, ref_pos, stage[s], ke, parts, bond_law, bonds, (step, time))
         barrier(sync, nthreads)
+        step += 1
+        time += dt
         if t == 0:
+            end_time[0] = time
             dm = 0.0
             nb = 0.0
             for s in range(ns):
@@ -303,14 +308,9 @@ def _burst_thread(law, t, pos, vel, angvel, radius, mass, material, mats, ci, cj
                 store_release(sync, STOP, 1)
             else:
                 # the next step's joining contacts and bonds while the others wait at the barrier
-                step += 1
-                time += dt
                 gone = _joining(law, order, starts[1], pos, vel, angvel, radius, mass, material, mats, ci, cj, real,
                                 params, deltas, normal, cpoint, fn_a, fs_el, force, dt, keep_last and k + 2 == nsteps,
-                                out_f, out_t, bond_law, bonds, step, time)
-        else:
-            step += 1
-            time += dt
+                                out_f, out_t, bond_law, bonds, step, time, no_sums)
         # the others learn here whether iteration 0 ended the burst, and see the walls it moved
         barrier(sync, nthreads)
         if load_acquire(sync, STOP) != 0:
@@ -319,12 +319,12 @@ def _burst_thread(law, t, pos, vel, angvel, radius, mass, material, mats, ci, cj
 
 @inline
 def _joining(law, order, nj, pos, vel, angvel, radius, mass, material, mats, ci, cj, real, params, deltas, normal,
-             cpoint, fn_a, fs_el, force, dt, keep, out_f, out_t, bond_law, bonds, step, time):
+             cpoint, fn_a, fs_el, force, dt, keep, out_f, out_t, bond_law, bonds, step, time, no_sums):
     """Part 1 of a step of :func:`slab_bursts`; returns the joining bonds erased.
 
     Zeroes the rows of the spheres of the joining contacts ``order[:nj]``, adds those
-    contacts, then computes the joining bonds' rows (no sums: each slab adds them to its
-    own balls, :func:`_slab_bonds`).
+    contacts, then computes the joining bonds' rows (into the empty ``no_sums``: each slab
+    adds them to its own balls, :func:`_slab_bonds`).
     """
     for q in range(nj):
         c = order[q]
@@ -340,19 +340,28 @@ def _joining(law, order, nj, pos, vel, angvel, radius, mass, material, mats, ci,
                     out_t.reshape(out_t.size))
     if bonds is None:
         return 0
+    return _bonds_scatter(bond_law, bonds, pos, vel, angvel, radius, step, time, dt, 0, bonds[2][1], no_sums,
+                          no_sums)
+
+
+@inline
+def _bonds_scatter(bond_law, bonds, pos, vel, angvel, radius, step, time, dt, lo, hi, out_f, out_t):
+    """The bonds ``bonds[1][lo:hi]`` (``bonds`` as :func:`slab_steps` takes them) summed onto ``out_f``, ``out_t``.
+
+    Empty sums write the bonds' rows only. Returns the bonds erased.
+    """
     (label, border, bstarts, per_slab, bi, bj, state, fresh, kn, ks, tanphi, fn_max, fs_max, init_delta, bnormal,
      fs, bfn, bforce, bcpoint, delta_a, bstep, bmode, bpos, btime) = bonds
-    none = np.empty((0, 3))
     return bond_forces_scatter(bond_law, pos, vel, angvel, radius, bi, bj, state, fresh, kn, ks, tanphi, fn_max,
                                fs_max, init_delta, bnormal, fs, bfn, bforce, bcpoint, delta_a, bstep, bmode, bpos,
-                               btime, step, time, dt, border[:bstarts[1]], none, none)
+                               btime, step, time, dt, border[lo:hi], out_f, out_t)
 
 
 @kernel
 def serial_bursts(law, pos, vel, angvel, orient, radius, mass, material, mats, ci, cj, real, params, deltas, normal,
                   cpoint, fn_a, fs_el, force, order, walls, wall_pairs, wall_order, out_f, out_t, ext_force, inertia,
                   fixed, gravity, damping, dt, ref_pos, track_orientation, stage, integ, wall_sums, servo, wall_ref,
-                  bond_law, bonds, clock, burst, result):
+                  bond_law, bonds, clock, burst, result, end_time):
     """Up to ``nsteps`` one-thread steps in one call: :meth:`Scene._forces` and the leapfrog, as the scene runs them.
 
     The kernels of the one-thread step in the same order (all contacts in ``order``, the
@@ -360,7 +369,8 @@ def serial_bursts(law, pos, vel, angvel, orient, radius, mass, material, mats, c
     :func:`~rockfill.dem.kernels.integrate.leapfrog_serial`), then the end of the step as
     :func:`slab_bursts` has it: bit-identical to as many steps, without the Python between
     them (~12 µs a step; 216 spheres: 41 -> 29 µs a step). ``integ`` holds the last step's
-    ``[kinetic energy, max |x - ref|², n_bad]``. ``track_orientation`` is the scene's flag (a
+    ``[kinetic energy, max |x - ref|², n_bad]``, ``end_time[0]`` the time after the burst.
+    ``track_orientation`` is the scene's flag (a
     bool argument, not a literal ``False``: the leapfrog would be compiled a second time).
     """
     nsteps, keep_last, skin, _ = burst
@@ -377,15 +387,13 @@ def serial_bursts(law, pos, vel, angvel, orient, radius, mass, material, mats, c
                                 wforce, dt, wall_order, out_f, out_t)
         gone = 0
         if bonds is not None:
-            (label, border, bstarts, per_slab, bi, bj, state, fresh, kn, ks, tanphi, fn_max, fs_max, init_delta,
-             bnormal, fs, bfn, bforce, bcpoint, delta_a, bstep, bmode, bpos, btime) = bonds
-            gone = bond_forces_scatter(bond_law, pos, vel, angvel, radius, bi, bj, state, fresh, kn, ks, tanphi,
-                                       fn_max, fs_max, init_delta, bnormal, fs, bfn, bforce, bcpoint, delta_a, bstep,
-                                       bmode, bpos, btime, step, time, dt, border, out_f, out_t)
+            gone = _bonds_scatter(bond_law, bonds, pos, vel, angvel, radius, step, time, dt, 0, bonds[1].shape[0],
+                                  out_f, out_t)
         leapfrog_serial(pos, vel, angvel, orient, out_f, out_t, ext_force, mass, inertia, fixed, gravity, damping, dt,
                         ref_pos, track_orientation, integ, stage)
+        step += 1
+        time += dt
+        end_time[0] = time
         if _after_step(k, nsteps, integ[1], integ[2], gone, walls, wall_pairs, wall_sums, servo, wall_ref, skin, dt,
                        result):
             return
-        step += 1
-        time += dt
