@@ -44,6 +44,7 @@ from rockfill.errors import InputError
 # re-exported: the config, the result and its row builders were defined here before the split
 from rockfill.experiments.oedometer_config import (
     BreakageConfig, LoadingConfig, MaterialConfig, OedometerConfig, OutputConfig, SampleConfig)
+from rockfill.experiments.packing import place_in_cylinder
 from rockfill.experiments.oedometer_result import (
     OedometerResult, cn_rows, gradation_rows, read_result, stress_rows)
 from rockfill.records import CompressionRecord
@@ -93,21 +94,7 @@ class OedometerTest:
         r = np.sort(0.5 * d)[::-1]
         vol = 4.0 / 3.0 * math.pi * cube(r).sum()
         h = vol / (self.config.loading.deposit_packing * math.pi * rc * rc) + 2 * hi
-        pos = np.zeros((r.size, 3))
-        placed = 0
-        for k, rk in enumerate(r):
-            for _ in range(20000):
-                rr = (rc - rk) * math.sqrt(rng.random())
-                t = 2 * math.pi * rng.random()
-                x = np.array([rr * math.cos(t), rr * math.sin(t), rng.uniform(rk, h - rk)])
-                if placed == 0 or np.all(((pos[:placed] - x) ** 2).sum(1) >= (r[:placed] + rk) ** 2):
-                    break
-            else:
-                h += 2 * hi  # too dense: grow the column and go on
-                x = np.array([0.0, 0.0, h - rk])
-            pos[k] = x
-            placed += 1
-        return pos, r, rc
+        return place_in_cylinder(r, rc, h, rng, grow=2 * hi), r, rc
 
     def deposit_key(self) -> str:
         """Hash of what the deposition and pre-compression depend on (the cache file name)."""

@@ -1,0 +1,59 @@
+"""Loose starting positions of spheres in a cylinder, for a deposition under gravity.
+
+Room: experiments, sample preparation shared by the virtual tests that pour balls into a
+container (the oedometer, C5, and the multi-particle crushing test, C4). Pure NumPy; nothing of
+the engine. Holds :func:`place_in_cylinder`.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+__all__ = ["place_in_cylinder"]
+
+
+def place_in_cylinder(radii, rc: float, height: float, rng: np.random.Generator, *, grow: float) -> np.ndarray:
+    """Positions of non-overlapping spheres drawn at random inside a vertical cylinder.
+
+    Spheres are placed in the given order, each by rejection: up to 20,000 uniform draws in the
+    cylinder of radius ``rc`` (centres at ``rc − r`` at most) between ``z = r`` and
+    ``height − r``; a sphere that finds no free place makes the column ``grow`` taller and is put
+    on its axis at the new top.
+
+    Parameters
+    ----------
+    radii : array_like (n,)
+        Sphere radii [m], placed in this order (largest first places most easily).
+    rc : float
+        Cylinder radius [m]; its axis is the z axis through the origin, its base at ``z = 0``.
+    height : float
+        Height of the column to fill [m].
+    rng : numpy.random.Generator
+        Source of the draws (seeded by the caller: the same seed gives the same positions).
+    grow : float
+        Extra height [m] added each time a sphere finds no room.
+
+    Returns
+    -------
+    ndarray (n, 3)
+        Sphere centres [m].
+    """
+    r = np.asarray(radii, float)
+    h = float(height)
+    pos = np.zeros((r.size, 3))
+    placed = 0
+    for k, rk in enumerate(r):
+        for _ in range(20000):
+            rr = (rc - rk) * math.sqrt(rng.random())
+            t = 2 * math.pi * rng.random()
+            x = np.array([rr * math.cos(t), rr * math.sin(t), rng.uniform(rk, h - rk)])
+            if placed == 0 or np.all(((pos[:placed] - x) ** 2).sum(1) >= (r[:placed] + rk) ** 2):
+                break
+        else:
+            h += grow  # too dense: grow the column and go on
+            x = np.array([0.0, 0.0, h - rk])
+        pos[k] = x
+        placed += 1
+    return pos
