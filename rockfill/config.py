@@ -48,6 +48,20 @@ def validate_config(model: type[M], data: dict, source: str = "<config>") -> M:
         raise _first_error(exc, source) from None
 
 
+def coerce_config(model: type[M], value, source: str) -> M:
+    """``value`` as a validated ``model``: None → the defaults, a mapping → validated, an instance → itself.
+
+    Anything else is a one-line InputError naming ``source`` and the field ``config``.
+    """
+    if value is None:
+        return model()
+    if isinstance(value, dict):
+        return validate_config(model, value)
+    if not isinstance(value, model):
+        raise InputError(f"not a {model.__name__}", source=source, field="config", value=type(value).__name__)
+    return value
+
+
 def load_config(model: type[M], path) -> M:
     """Read a TOML file and validate it against ``model``."""
     path = Path(path)

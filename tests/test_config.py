@@ -3,7 +3,7 @@
 import pytest
 from pydantic import Field
 
-from rockfill.config import ConfigModel, load_config, validate_config, with_overrides
+from rockfill.config import ConfigModel, coerce_config, load_config, validate_config, with_overrides
 from rockfill.errors import InputError
 
 
@@ -88,3 +88,17 @@ def test_config_changes_names_fields_and_accepts_fields_added_later():
     assert config_changes(saved, other) == ["loading.rate", "output.directory"]
     assert config_changes(saved, other, ignore=("output",)) == ["loading.rate"]
     assert config_changes(saved, other, ignore=("output", "loading.rate")) == []
+
+
+def test_coerce_config_takes_none_a_mapping_or_an_instance():
+    class Cfg(ConfigModel):
+        rate: float = Field(0.01, gt=0)
+
+    assert coerce_config(Cfg, None, "test") == Cfg()
+    assert coerce_config(Cfg, {"rate": 0.5}, "test").rate == 0.5
+    c = Cfg(rate=0.2)
+    assert coerce_config(Cfg, c, "test") is c
+    with pytest.raises(InputError, match="rate"):
+        coerce_config(Cfg, {"rate": -1}, "test")
+    with pytest.raises(InputError, match="not a Cfg.*test.*config|test.*not a Cfg"):
+        coerce_config(Cfg, "fast", "test")

@@ -56,7 +56,7 @@ import numpy as np
 import pandas as pd
 
 from rockfill.atomic import atomic_savez
-from rockfill.config import config_changes, validate_config
+from rockfill.config import coerce_config, config_changes
 from rockfill.errors import InputError
 # re-exported: the config and result were defined here before the split
 from rockfill.experiments.crushing_config import (
@@ -113,14 +113,7 @@ class SingleParticleCrushingTest:
     """
 
     def __init__(self, config: CrushingConfig | dict | None = None, *, agglomerate=None):
-        if config is None:
-            config = CrushingConfig()
-        elif isinstance(config, dict):
-            config = validate_config(CrushingConfig, config)
-        elif not isinstance(config, CrushingConfig):
-            raise InputError("not a CrushingConfig", source="SingleParticleCrushingTest", field="config",
-                             value=type(config).__name__)
-        self.config = config
+        self.config = coerce_config(CrushingConfig, config, "SingleParticleCrushingTest")
         self._agg = agglomerate
 
     # -- building
