@@ -36,6 +36,7 @@ Modules
 - :mod:`.force_chains`: normal forces, strong contacts, F_max/d² (Eq. V.2);
 - :mod:`.walls`: :func:`sum_wall_forces`;
 - :mod:`.voids`: solid volumes in a box or a cylinder, void ratios;
+- :mod:`.groups`: the loads on a group of spheres taken as one body (an agglomerate), Eq. V.1;
 - :mod:`.interactions`: a scene's contacts, bonds and walls in this convention, and the
   scene entry points (stress, CN, strong contacts, F_max/d²) that count bonds by default;
 - :mod:`._validate`: the input checks they share.
@@ -56,8 +57,12 @@ from rockfill.dem.measure.walls import sum_wall_forces
 from rockfill.dem.measure.interactions import (
     BOND, CONTACT, WALL, Interactions, all_interactions, compute_scene_max_force_stress, compute_scene_stress,
     count_scene_contacts, count_scene_strong_contacts, gather_interactions)
+from rockfill.dem.measure.groups import GroupLoads, compute_group_loads, compute_scene_group_loads
 
 __all__ = [
+    "GroupLoads",
+    "compute_group_loads",
+    "compute_scene_group_loads",
     "StressInvariants",
     "ParticleStress",
     "normal_force_magnitudes",
