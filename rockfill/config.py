@@ -9,6 +9,7 @@ make variants with :func:`with_overrides`.
 from __future__ import annotations
 
 import tomllib
+from collections.abc import Mapping
 from pathlib import Path
 from typing import TypeVar
 
@@ -55,8 +56,8 @@ def coerce_config(model: type[M], value, source: str) -> M:
     """
     if value is None:
         return model()
-    if isinstance(value, dict):
-        return validate_config(model, value)
+    if isinstance(value, Mapping):
+        return validate_config(model, dict(value), source)
     if not isinstance(value, model):
         raise InputError(f"not a {model.__name__}", source=source, field="config", value=type(value).__name__)
     return value

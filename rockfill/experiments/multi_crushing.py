@@ -64,6 +64,9 @@ __all__ = ["DepositedPack", "MultiCrushingResult", "MultiParticleCrushingTest", 
 #: bump when the deposition changes (invalidates cached packs)
 _PACK_VERSION = 1
 
+#: fraction of the failure rule's broken bonds from which the failure step is searched step by step
+_REFINE_FROM = 0.5
+
 _HISTORY = ("step", "time", "travel", "top_force", "vertical_stress", "tensile", "shear", "cn", "nsf",
             "fmax", "p", "q")
 
@@ -208,11 +211,12 @@ class MultiCrushingResult:
     config : MultiCrushingConfig
     summary : dict
         Scalars of the test: the state at failure (``cn``, ``nsf``, ``sigma_fm``, ``p``, ``q``,
-        ``q_oct``, ``sigma1`` … [Pa]), ``failed`` (5 % of the bonds broke before
-        ``max_travel``), the replaced ball and its height, bond counts, steps, wall time.
+        ``q_oct``, ``sigma1`` … [Pa]) at the step at which the rule was reached, ``failed``
+        (5 % of the bonds broke before ``max_travel``), the replaced ball and its height, bond counts, steps, wall time.
     history : DataFrame
-        Every ``record_every`` steps: travel [m], top wall force [N], vertical stress [Pa],
-        broken bonds by mode, the agglomerate's CN, NSF, F_max [N], p and q [Pa].
+        Every ``record_every`` steps and at the failure step: travel [m], top wall force [N],
+        vertical stress [Pa], broken bonds by mode, the agglomerate's CN, NSF, F_max [N], p and
+        q [Pa].
     neighbours : DataFrame
         The agglomerate's neighbours at failure: ``body`` (``ball`` or ``wall``), ``index`` (the
         ball's row in the pack, counted by height as ``agglomerate.replaced``; walls 0 bottom,
@@ -407,9 +411,17 @@ class MultiParticleCrushingTest:
             bar = tqdm(total=total, unit="step", desc="multi-particle crushing", leave=False)
         broken, state = measure(scene)
         failed = False
+
+        def reached(s):
+            return int(np.count_nonzero(s.bonds.list.break_mode)) >= need
+
         try:
             while scene.step_count < total:
-                n = scene.run(min(r.record_every, total - scene.step_count))
+                n = min(r.record_every, total - scene.step_count)
+                # bonds go in a cascade at the end: from half the rule on, every step is checked
+                # so that the state is the one of the step that reached the rule, not of a
+                # record up to `record_every` steps after it, when the contacts have relaxed
+                n = scene.run(n, until=reached) if broken >= _REFINE_FROM * need else scene.run(n)
                 if bar is not None:
                     bar.update(n)
                 broken, state = measure(scene)

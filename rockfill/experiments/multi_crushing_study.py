@@ -11,6 +11,7 @@ and V.5 and an HTML report. May touch :mod:`.multi_crushing`, :mod:`.multi_crush
 
 from __future__ import annotations
 
+import hashlib
 import json
 import math
 from dataclasses import dataclass, field
@@ -35,11 +36,19 @@ _KEEP = ("pack_seed", "replaced", "replaced_height", "n_balls", "n_bonds", "fail
          "q", "q_oct", "sigma1", "sigma2", "sigma3", "mean_normal_force", "q_peak", "p_at_q_peak", "wall_time")
 
 
+def _digest(base: dict) -> str:
+    # the config in every row key: a study run again with another config computes its own rows
+    # instead of reading back those of the first (rows are read back by key)
+    return hashlib.sha1(json.dumps(base, sort_keys=True).encode()).hexdigest()[:10]
+
+
 def study_rows(config: MultiCrushingConfig, *, packs: int, per_pack: int, seed: int = 0) -> list[dict]:
     """The tests of a study: ``per_pack`` different balls of each of ``packs`` packs.
 
     Pack ``s`` is deposited with ``pack.seed = seed + s``; its balls are drawn without
-    replacement with ``numpy.random.default_rng(seed + s)``, the same on every machine.
+    replacement with ``numpy.random.default_rng(seed + s)``, the same on every machine. The
+    rows go round the packs (first ball of every pack, then the second, ...), so that workers
+    starting together pour different packs; keys hold a digest of the config.
     """
     if packs < 1 or per_pack < 1:
         raise InputError("must be >= 1", field="packs" if packs < 1 else "per_pack",
@@ -48,13 +57,12 @@ def study_rows(config: MultiCrushingConfig, *, packs: int, per_pack: int, seed: 
     if per_pack > n:
         raise InputError("more balls per pack than the pack holds", field="per_pack", value=per_pack,
                          allowed=f"<= {n}")
-    rows = []
     base = json.loads(config.model_dump_json())
-    for s in range(packs):
-        balls = np.random.default_rng(seed + s).choice(n, size=per_pack, replace=False)
-        for k in sorted(int(b) for b in balls):
-            rows.append(dict(key=f"pack{seed + s}_ball{k:03d}", base=base, pack_seed=seed + s, replaced=k))
-    return rows
+    digest = _digest(base)
+    balls = [sorted(int(b) for b in np.random.default_rng(seed + s).choice(n, size=per_pack, replace=False))
+             for s in range(packs)]
+    return [dict(key=f"pack{seed + s}_ball{balls[s][j]:03d}_{digest}", base=base, pack_seed=seed + s,
+                 replaced=balls[s][j]) for j in range(per_pack) for s in range(packs)]
 
 
 def run_multi_configuration(base: dict, pack_seed: int, replaced: int, pack_cache: str | None = None) -> dict:
@@ -71,7 +79,8 @@ def reference_crushing_config(config: MultiCrushingConfig, *, loading_rate: floa
     """The single-particle crushing test (Ch. IV §3.2) of the study's agglomerate.
 
     The agglomerate and its bonds are those of ``config`` (particle size = the replaced ball's
-    diameter); the platens are Table IV.3's (60 GPa, frictionless) at ``loading_rate``. Its
+    diameter), and so are the damping and the time-step safety factor; the platens are Table
+    IV.3's (60 GPa, frictionless) at ``loading_rate`` (the single-particle tests' 0.02 m/s). Its
     ``σ_f = F_f/d²`` gives ``q_s = (6/π) σ_f`` and ``p_s = q_s/3`` (Eq. V.11), the lower end of
     the fitted zone of Fig. V.5.
     """
@@ -82,7 +91,8 @@ def reference_crushing_config(config: MultiCrushingConfig, *, loading_rate: floa
         "agglomerate": dict(diameter=d, carve_diameter=d, ball_diameter=a.ball_diameter, orientation=a.orientation,
                             builder=a.builder, gamma_int=a.gamma_int),
         "material": config.bonded.model_dump(),
-        "run": dict(loading_rate=loading_rate, max_strain=max_strain, threads=config.run.threads),
+        "run": dict(loading_rate=loading_rate, max_strain=max_strain, damping=config.run.damping,
+                    dt_safety=config.run.dt_safety, threads=config.run.threads),
     })
 
 
@@ -176,10 +186,11 @@ def run_multi_study(config: MultiCrushingConfig | None = None, *, out_dir, packs
     cache = str(out / "packs")
     rows = [dict(r, pack_cache=cache) for r in study_rows(config, packs=packs, per_pack=per_pack, seed=seed)]
     base = json.loads(config.model_dump_json())
-    rows.append(dict(key="reference_single_particle", base=base))
+    ref_key = f"reference_single_particle_{_digest(base)}"
+    rows.append(dict(key=ref_key, base=base))
     table = run_ensemble(_task, rows, out_dir=out, scheduler=scheduler, n_workers=n_workers, progress=progress,
                          description="multi-particle crushing")
-    is_ref = table["key"] == "reference_single_particle"
+    is_ref = table["key"] == ref_key
     ref_row = table[is_ref].iloc[0]
     sigma_f = float(ref_row["strength"])
     at_rule = float(ref_row["strength_at_rule"])
@@ -193,6 +204,10 @@ def run_multi_study(config: MultiCrushingConfig | None = None, *, out_dir, packs
     runs = table[~is_ref].drop(columns=[c for c in ("base", "pack_cache", "strength", "strength_at_rule",
                                                     "peak_force", "displacement_at_peak", "broken")
                                         if c in table.columns])
+    # the reference row's empty cells made floats of the integer columns
+    ints = [c for c in ("pack_seed", "replaced", "n_balls", "n_bonds", "broken_tensile", "broken_shear", "steps",
+                        "cn", "cn_walls", "nsf") if c in runs.columns]
+    runs = runs.astype({**{c: int for c in ints}, "failed": bool}).sort_values(["pack_seed", "replaced"])
     runs = runs.reset_index(drop=True)
     n_failed = int(runs["failed"].astype(bool).sum())
     files = [write_csv(out / "multi_runs.csv", runs)]

@@ -83,10 +83,24 @@ def test_deposition_is_seeded_at_rest_and_cached(quick, quick_pack, tmp_path):
     assert 0.35 < solid / (math.pi * rc ** 2 * p.height) < 0.65
     again = deposit_pack(quick, cache=tmp_path)
     assert np.array_equal(again.positions, p.positions)
-    cached = deposit_pack(quick, cache=tmp_path)  # read back, bit for bit
-    assert np.array_equal(cached.positions, p.positions) and cached.steps == p.steps
-    other = deposit_pack(with_overrides(quick, {"pack.seed": 1}))
+    other = deposit_pack(with_overrides(quick, {"pack.seed": 1}), cache=tmp_path)
     assert not np.array_equal(other.positions, p.positions)
+    assert len(list(tmp_path.glob("pack_*.npz"))) == 2  # one file per seed
+
+
+def test_a_cached_pack_is_read_not_poured(quick, quick_pack, tmp_path, monkeypatch):
+    import rockfill.experiments.multi_crushing as mc
+
+    deposit_pack(quick, cache=tmp_path)
+
+    def no_pouring(*a, **k):
+        raise AssertionError("poured again instead of read from the cache")
+
+    monkeypatch.setattr(mc, "place_in_cylinder", no_pouring)
+    cached = deposit_pack(quick, cache=tmp_path)
+    assert np.array_equal(cached.positions, quick_pack.positions) and cached.steps == quick_pack.steps
+    with pytest.raises(AssertionError, match="poured again"):
+        deposit_pack(with_overrides(quick, {"pack.gravity": 9.0}), cache=tmp_path)
 
 
 def test_the_agglomerate_takes_the_place_of_the_ball(quick, quick_pack):
@@ -114,8 +128,13 @@ def test_a_quick_test_fails_by_its_rule_and_reports_the_state(quick, quick_run):
     s, h = r.summary, r.history
     need = math.ceil(quick.run.failure_fraction * s["n_bonds"])
     assert s["failed"] and s["broken_tensile"] + s["broken_shear"] >= need
-    # failure at the first check at or past the rule: the row before has fewer broken bonds
-    assert (h["tensile"] + h["shear"]).iloc[-2] < need <= (h["tensile"] + h["shear"]).iloc[-1]
+    # the state is that of the step that reached the rule: searched step by step from half of it
+    broken = (h["tensile"] + h["shear"]).to_numpy()
+    assert broken[-2] < need <= broken[-1]
+    assert h["step"].iloc[-1] == s["steps"]
+    b = r.breaks
+    # (a break's step is the index of the step it happened in, counted from 0: the last is steps - 1)
+    assert b["step"].max() == s["steps"] - 1 and int((b["step"] < s["steps"] - 1).sum()) < need <= len(b)
     assert np.all(np.diff(h["travel"]) > 0) and np.all(np.diff(h["step"]) > 0)
     assert s["travel"] < quick.run.max_travel * s["pack_height"]
     # loaded by at least two neighbours; the indices as the thesis relates them
@@ -197,8 +216,8 @@ def test_cn_histogram_and_means_count_failed_tests_only():
 
 
 def test_strength_at_the_broken_fraction():
-    h = pd.DataFrame({"force": [0.0, 5.0, 9.0, 7.0, 12.0], "tensile": [0, 1, 3, 5, 9], "shear": [0, 0, 1, 1, 1]})
-    # 5 % of 100 bonds: first reached at the 4th record (6 broken); the largest force up to there is 9 N
+    h = pd.DataFrame({"force": [0.0, 5.0, 9.0, 7.0, 12.0], "tensile": [0, 1, 3, 4, 9], "shear": [0, 0, 1, 1, 1]})
+    # 5 % of 100 bonds: first reached at the 4th record (5 broken); the largest force up to there is 9 N
     assert strength_at_broken_fraction(h, 100, 0.05, 0.5) == pytest.approx(9.0 / 0.25)
     assert math.isnan(strength_at_broken_fraction(h, 1000, 0.05, 0.5))
 
@@ -218,12 +237,14 @@ def test_pack_file_round_trip_and_version(tmp_path, quick_pack):
 def test_neighbours_are_named_by_their_place_in_the_pack(quick, quick_pack, quick_run):
     nb = quick_run.neighbours
     balls = nb[nb["body"] == "ball"]
-    assert 12 not in set(balls["index"])  # the replaced ball is the agglomerate
-    # each neighbour ball touches the agglomerate: its centre within one ball diameter (+ travel)
-    # of the replaced ball's centre
-    d = quick.pack.ball_diameter
-    far = np.linalg.norm(quick_pack.positions[balls["index"].to_numpy()] - quick_pack.positions[12], axis=1)
-    assert np.all(far < d + quick_run.summary["travel"])
+    assert len(balls) and 12 not in set(balls["index"])  # the replaced ball is the agglomerate
+    # a pack row maps to the scene row it had before ball 12 was taken out: the same start position
+    t = MultiParticleCrushingTest(with_overrides(quick, {"agglomerate.replaced": 12}), pack=quick_pack)
+    scene, members, top, k = t.build_scene()
+    idx = balls["index"].to_numpy()
+    rows = idx - (idx > k)
+    assert not members[rows].any()
+    assert np.array_equal(scene.particles.pos[rows], quick_pack.positions[idx])
     assert set(nb.loc[nb["body"] == "wall", "index"]) <= {0, 1, 2}
     with pytest.raises(InputError, match="MultiCrushingConfig"):
         MultiParticleCrushingTest("table V.1")
