@@ -23,6 +23,16 @@ class ConfigModel(BaseModel):
 
     model_config = ConfigDict(frozen=True, extra="forbid", validate_default=True)
 
+    @classmethod
+    def from_toml(cls, path):
+        """Read and validate a TOML config (one-line InputError naming the file and the field)."""
+        return load_config(cls, path)
+
+    @classmethod
+    def from_dict(cls, data: dict, source: str = "<config>"):
+        """Validate a mapping (one-line InputError naming the field)."""
+        return validate_config(cls, data, source)
+
 
 M = TypeVar("M", bound=ConfigModel)
 

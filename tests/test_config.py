@@ -102,3 +102,15 @@ def test_coerce_config_takes_none_a_mapping_or_an_instance():
         coerce_config(Cfg, {"rate": -1}, "test")
     with pytest.raises(InputError, match="not a Cfg.*test.*config|test.*not a Cfg"):
         coerce_config(Cfg, "fast", "test")
+
+
+def test_every_config_reads_toml_and_mappings(tmp_path):
+    class Cfg(ConfigModel):
+        rate: float = Field(0.01, gt=0)
+
+    p = tmp_path / "c.toml"
+    p.write_text("rate = 0.5\n")
+    assert Cfg.from_toml(p).rate == 0.5 and Cfg.from_dict({"rate": 0.25}).rate == 0.25
+    p.write_text("rate = -1\n")
+    with pytest.raises(InputError, match="c.toml.*rate|rate.*c.toml"):
+        Cfg.from_toml(p)

@@ -13,7 +13,7 @@ from typing import Literal
 
 from pydantic import Field, field_validator
 
-from rockfill.config import ConfigModel, load_config, validate_config
+from rockfill.config import ConfigModel
 
 __all__ = ["AgglomerateSection", "CrushingConfig", "MaterialSection", "PlatenSection", "RunSection",
            "SeatingSection"]
@@ -125,12 +125,3 @@ class CrushingConfig(ConfigModel):
     platen: PlatenSection = PlatenSection()
     run: RunSection = RunSection()
     seating: SeatingSection = SeatingSection()
-
-    @classmethod
-    def from_toml(cls, path) -> "CrushingConfig":
-        """Read and validate a TOML config (one-line InputError naming the field)."""
-        return load_config(cls, path)
-
-    @classmethod
-    def from_dict(cls, data: dict, source: str = "<config>") -> "CrushingConfig":
-        return validate_config(cls, data, source)

@@ -14,7 +14,7 @@ from typing import Literal
 
 from pydantic import Field, field_validator, model_validator
 
-from rockfill.config import ConfigModel, load_config, validate_config
+from rockfill.config import ConfigModel
 from rockfill.experiments.crushing_config import MaterialSection
 
 __all__ = ["BondedSection", "MultiAgglomerateSection", "MultiCrushingConfig", "MultiRunSection", "PackSection",
@@ -113,12 +113,3 @@ class MultiCrushingConfig(ConfigModel):
         if pack is not None and v.replaced is not None and v.replaced >= pack.n_balls:
             raise ValueError(f"replaced = {v.replaced}: the pack has balls 0..{pack.n_balls - 1}")
         return v
-
-    @classmethod
-    def from_toml(cls, path) -> "MultiCrushingConfig":
-        """Read and validate a TOML config (one-line InputError naming the field)."""
-        return load_config(cls, path)
-
-    @classmethod
-    def from_dict(cls, data: dict, source: str = "<config>") -> "MultiCrushingConfig":
-        return validate_config(cls, data, source)
