@@ -8,6 +8,7 @@ make variants with :func:`with_overrides`.
 
 from __future__ import annotations
 
+import json
 import tomllib
 from collections.abc import Mapping
 from pathlib import Path
@@ -57,6 +58,18 @@ def validate_config(model: type[M], data: dict, source: str = "<config>") -> M:
         return model.model_validate(data)
     except ValidationError as exc:
         raise _first_error(exc, source) from None
+
+
+def json_digest(obj, length: int, algorithm: str = "sha256") -> str:
+    """The first ``length`` hex digits of the hash of ``obj`` as sorted-key JSON.
+
+    Names what a config determines (a cache file, an ensemble row): equal configs, equal names.
+    ``algorithm`` is any of :mod:`hashlib`'s; the names written so far use ``sha256`` for cached
+    samples and ``sha1`` for study rows, and changing either renames every file already written.
+    """
+    import hashlib
+
+    return hashlib.new(algorithm, json.dumps(obj, sort_keys=True).encode()).hexdigest()[:length]
 
 
 def coerce_config(model: type[M], value, source: str) -> M:

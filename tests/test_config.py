@@ -3,7 +3,7 @@
 import pytest
 from pydantic import Field
 
-from rockfill.config import ConfigModel, coerce_config, load_config, validate_config, with_overrides
+from rockfill.config import ConfigModel, coerce_config, json_digest, load_config, validate_config, with_overrides
 from rockfill.errors import InputError
 
 
@@ -114,3 +114,16 @@ def test_every_config_reads_toml_and_mappings(tmp_path):
     p.write_text("rate = -1\n")
     with pytest.raises(InputError, match="c.toml.*rate|rate.*c.toml"):
         Cfg.from_toml(p)
+
+
+def test_json_digest_names_equal_objects_alike():
+    import hashlib
+    import json
+
+    a, b = {"x": 1, "y": [1, 2]}, {"y": [1, 2], "x": 1}
+    assert json_digest(a, 16) == json_digest(b, 16) and len(json_digest(a, 16)) == 16
+    assert json_digest(a, 10) != json_digest({"x": 2, "y": [1, 2]}, 10)
+    # the names written so far: sha256 of the sorted-key JSON (caches), sha1 (study rows)
+    text = json.dumps(a, sort_keys=True).encode()
+    assert json_digest(a, 16) == hashlib.sha256(text).hexdigest()[:16]
+    assert json_digest(a, 10, "sha1") == hashlib.sha1(text).hexdigest()[:10]

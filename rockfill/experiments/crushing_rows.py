@@ -10,13 +10,11 @@ touch :mod:`.crushing_registry`, :mod:`rockfill.config`, :mod:`rockfill.errors`,
 
 from __future__ import annotations
 
-import hashlib
-import json
 from pathlib import Path
 
 import numpy as np
 
-from rockfill.config import validate_config, with_overrides
+from rockfill.config import json_digest, validate_config, with_overrides
 from rockfill.errors import InputError
 from rockfill.experiments.crushing_registry import get_study
 
@@ -86,7 +84,7 @@ def run_crushing_case(base: dict, overrides: dict, curve_points: int = CURVE_POI
 
 def _key(study: str, labels: dict, cfg_dump: dict) -> str:
     text = "_".join(f"{k}={v:g}" if isinstance(v, float) else f"{k}={v}" for k, v in labels.items())
-    digest = hashlib.sha1(json.dumps(cfg_dump, sort_keys=True).encode()).hexdigest()[:10]
+    digest = json_digest(cfg_dump, 10, "sha1")
     return f"{study}_{text}_{digest}".replace(" ", "")
 
 

@@ -53,7 +53,7 @@ import numpy as np
 import pandas as pd
 
 from rockfill.atomic import atomic_savez
-from rockfill.config import coerce_config
+from rockfill.config import coerce_config, json_digest
 from rockfill.errors import InputError
 from rockfill.experiments.multi_crushing_config import MultiCrushingConfig
 from rockfill.experiments.packing import place_in_cylinder
@@ -116,13 +116,11 @@ class DepositedPack:
 
 
 def _pack_key(config: MultiCrushingConfig) -> str:
-    import hashlib
-
     c = json.loads(config.model_dump_json())
     data = dict(version=_PACK_VERSION, pack=c["pack"],
                 rigid={k: c["rigid"][k] for k in ("density", "young", "poisson")},
                 damping=c["run"]["damping"], dt_safety=c["run"]["dt_safety"])
-    return hashlib.sha256(json.dumps(data, sort_keys=True).encode()).hexdigest()[:16]
+    return json_digest(data, 16)
 
 
 def deposit_pack(config: MultiCrushingConfig, *, cache=None) -> DepositedPack:

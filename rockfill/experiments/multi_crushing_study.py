@@ -11,7 +11,6 @@ and V.5 and an HTML report. May touch :mod:`.multi_crushing`, :mod:`.multi_crush
 
 from __future__ import annotations
 
-import hashlib
 import json
 import math
 from dataclasses import dataclass, field
@@ -20,7 +19,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from rockfill.config import with_overrides
+from rockfill.config import json_digest, with_overrides
 from rockfill.errors import InputError
 from rockfill.experiments.multi_crushing_config import MultiCrushingConfig
 
@@ -39,7 +38,7 @@ _KEEP = ("pack_seed", "replaced", "replaced_height", "n_balls", "n_bonds", "fail
 def _digest(base: dict) -> str:
     # the config in every row key: a study run again with another config computes its own rows
     # instead of reading back those of the first (rows are read back by key)
-    return hashlib.sha1(json.dumps(base, sort_keys=True).encode()).hexdigest()[:10]
+    return json_digest(base, 10, "sha1")
 
 
 def study_rows(config: MultiCrushingConfig, *, packs: int, per_pack: int, seed: int = 0) -> list[dict]:

@@ -35,7 +35,7 @@ import pandas as pd
 from rockfill.breakage.processor import BreakageProcessor, BreakageSettings, compute_sphere_stresses, \
     unbalanced_force_ratio
 from rockfill.breakage.replacement import comminution_limit
-from rockfill.config import config_changes
+from rockfill.config import config_changes, json_digest
 from rockfill.dem import HertzMindlinLaw, Material, Scene, Servo, cylinder, disc, load_checkpoint, save_checkpoint
 from rockfill.dem.measure import void_ratio_cylinder
 from rockfill.dem.portable import cube, dot3
@@ -98,13 +98,11 @@ class OedometerTest:
 
     def deposit_key(self) -> str:
         """Hash of what the deposition and pre-compression depend on (the cache file name)."""
-        import hashlib
-
         c = json.loads(self.config.model_dump_json())
         for k in ("increment", "final_stress"):
             c["loading"].pop(k)
         c = dict(version=_DEPOSIT_VERSION, sample=c["sample"], material=c["material"], loading=c["loading"])
-        return hashlib.sha256(json.dumps(c, sort_keys=True).encode()).hexdigest()[:16]
+        return json_digest(c, 16)
 
     def build(self, *, cache=None) -> Scene:
         """Deposit the sample, restore friction, pre-compress it; returns the scene.
