@@ -3,7 +3,7 @@
 Public API::
 
     from rockfill.dem import Scene, Material, LinearLaw, HertzMindlinLaw, hertz_mindlin
-    from rockfill.dem import plane, disc, cylinder, Servo
+    from rockfill.dem import plane, disc, cylinder, Servo, DeadLoad, Vibration
     from rockfill.dem import save_checkpoint, load_checkpoint
     from rockfill.dem import JCFPMLaw, attach_bonds          # bonded particles (Eqs. IV.11-IV.15)
 
@@ -21,11 +21,11 @@ from rockfill.dem.recorders import EnergyRecorder, Recorder, WallForceRecorder
 from rockfill.dem.scene import Scene
 from rockfill.dem.state import FIX_ALL, FIX_TRANSLATION, ContactList, ContactView, Particles
 from rockfill.dem.timestep import p_wave_timestep
-from rockfill.dem.walls import Servo, Wall, cylinder, disc, plane
+from rockfill.dem.walls import DeadLoad, Servo, Vibration, Wall, cylinder, disc, plane
 
 __all__ = [
     "FIX_ALL", "FIX_TRANSLATION", "ContactList", "ContactView", "EnergyRecorder", "HertzMindlinLaw", "JCFPMLaw",
-    "LinearLaw", "attach_bonds",
-    "Material", "Particles", "Recorder", "Scene", "Servo", "Wall", "WallForceRecorder", "cylinder", "disc",
+    "LinearLaw", "attach_bonds", "DeadLoad", "Material", "Particles", "Recorder", "Scene", "Servo", "Vibration",
+    "Wall", "WallForceRecorder", "cylinder", "disc",
     "hertz_mindlin", "load_checkpoint", "p_wave_timestep", "plane", "register_law", "save_checkpoint",
 ]

@@ -26,7 +26,7 @@ from rockfill.dem.kernels import detect as KD
 from rockfill.dem.kernels import forces as KF
 from rockfill.dem.kernels.integrate import (LEAP_SCRATCH, chunked_kinetic, leap_stage, leapfrog, leapfrog_serial,
                                             move_walls, p_wave_step)
-from rockfill.dem.kernels.step import (BURST_NONFINITE, BURST_REBUILD, joining_rows, serial_bursts, servo_walls,
+from rockfill.dem.kernels.step import (BURST_NONFINITE, BURST_REBUILD, joining_rows, serial_bursts, drive_walls,
                                        slab_bursts, slab_steps)
 from rockfill.dem.kernels.sync import aborted, new_sync
 from rockfill.dem.portable import cube
@@ -35,7 +35,7 @@ from rockfill.dem.materials import Material, pack_materials
 from rockfill.dem.recorders import Recorder
 from rockfill.dem.state import ContactList, ContactView, Particles
 from rockfill.dem.timestep import p_wave_timestep
-from rockfill.dem.walls import Wall, WallArrays
+from rockfill.dem.walls import DRIVE_COLUMNS, DRIVE_DAMP, DRIVE_SPEED, DRIVE_STIFF, DRIVE_VIB, Wall, WallArrays
 
 
 def _spread3(x):
@@ -81,8 +81,8 @@ def layer_order(pos: np.ndarray, cell: float) -> np.ndarray:
     return np.argsort(key, kind="stable").astype(np.int64)
 
 
-#: the servo kernel's arrays for a scene without servos (never written, so shared)
-_NO_SERVO = (np.zeros(0, np.uint8), np.zeros(0), np.zeros(0), np.zeros(0))
+#: the drive kernel's arrays for a scene without driven walls (never written, so shared)
+_NO_SERVO = (np.zeros(0, np.uint8), np.zeros(0), np.zeros(0), np.zeros(0), np.zeros((0, DRIVE_COLUMNS)))
 
 
 def _num(v, src, name, *, positive=False, nonneg=False):
@@ -376,17 +376,90 @@ class Scene:
         old = self.wall_arrays
         self.wall_arrays = WallArrays.of(self.walls)
         k = old.kind.shape[0]
-        for name in ("point", "velocity", "ref_point", "force"):
+        for name in ("point", "velocity", "ref_point", "force", "drive"):
             getattr(self.wall_arrays, name)[:k] = getattr(old, name)
         self._need_rebuild = True
+        if wall.load is not None:
+            self.set_wall_load(k, wall.load)
+        if wall.vibration is not None:
+            self.set_wall_vibration(k, wall.vibration)
         return len(self.walls) - 1
 
     def set_wall_velocity(self, index: int, velocity) -> None:
+        """Set a wall's velocity [m/s]; of a dead-load wall, its body's speed (the part along its normal).
+
+        A vibrating wall keeps its vibration on top of the new velocity.
+        """
         v = np.asarray(velocity, float).reshape(3)
         if not np.isfinite(v).all():
             raise InputError("not finite", source=f"wall {index}", field="velocity", value=v.tolist())
-        self.walls[index].velocity = v
-        self.wall_arrays.velocity[index] = v
+        wall, w = self.walls[index], self.wall_arrays
+        if wall.load is not None:
+            # the body's speed is state of the drive; the wall's own velocity stays 0 (see Wall)
+            w.drive[index, DRIVE_SPEED] = float(v @ w.axis[index])
+            v = w.drive[index, DRIVE_SPEED] * w.axis[index]
+        wall.velocity = np.zeros(3) if wall.load is not None else v
+        if wall.vibration is None:
+            w.velocity[index] = v  # as before the drives: a servo wall's next step takes it as given
+        else:
+            w.velocity[index] = v + w.drive[index, DRIVE_VIB] * w.axis[index]
+
+    def set_wall_load(self, index: int, load) -> None:
+        """Make wall ``index`` a loaded body (:class:`~rockfill.dem.walls.DeadLoad`), at rest; ``None``: it stops.
+
+        Without a load the wall keeps still (velocity 0, its vibration if any goes on). A load
+        without its own damping takes the scene's :attr:`damping` of now.
+        """
+        from rockfill.dem.walls import DeadLoad
+
+        wall, w = self.walls[index], self.wall_arrays
+        if load is not None and not isinstance(load, DeadLoad):
+            raise InputError("not a DeadLoad", source=f"wall {wall.name!r}", field="load", value=type(load).__name__)
+        if load is not None and wall.servo is not None:
+            raise InputError("a wall moves by a servo or by a dead load, not both", source=f"wall {wall.name!r}",
+                             field="load", value=f"servo and {load}", allowed="servo=None or load=None")
+        wall.load = load
+        w.set_drive(index, wall, self.damping)
+        w.drive[index, DRIVE_SPEED] = 0.0
+        wall.velocity = np.zeros(3)
+        w.velocity[index] = w.drive[index, DRIVE_VIB] * w.axis[index]
+
+    def set_wall_vibration(self, index: int, vibration) -> None:
+        """Start (or, with ``None``, stop) a :class:`~rockfill.dem.walls.Vibration` of wall ``index``.
+
+        A vibration without ``start`` starts now (``start = scene.time``): the next step
+        moves the wall by its first stroke. Stopping leaves the wall where the stroke has
+        taken it, moving by its other motion only.
+        """
+        from dataclasses import replace
+
+        from rockfill.dem.walls import Vibration
+
+        wall, w = self.walls[index], self.wall_arrays
+        if vibration is not None and not isinstance(vibration, Vibration):
+            raise InputError("not a Vibration", source=f"wall {wall.name!r}", field="vibration",
+                             value=type(vibration).__name__)
+        if vibration is not None and vibration.start is None:
+            vibration = replace(vibration, start=float(self.time))
+        if vibration is not None and vibration.start < self.time:
+            # the wall would not stand at u(now): its stroke so far never happened
+            raise InputError("a vibration cannot start in the past", source=f"wall {wall.name!r}",
+                             field="vibration.start", value=vibration.start, allowed=f">= scene time {self.time:g} s")
+        wall.vibration = vibration
+        w.set_drive(index, wall, float(w.drive[index, DRIVE_DAMP]))
+        old = w.drive[index, DRIVE_VIB]
+        new = 0.0
+        if vibration is not None:
+            # the speed the next step's contacts see: that of the last stroke, as the kernel sets it
+            dt = self.dt
+            new = (vibration.displacement(self.time) - vibration.displacement(self.time - dt)) / dt
+        w.drive[index, DRIVE_VIB] = new
+        w.velocity[index] += (new - old) * w.axis[index]
+
+    def wall_displacement_of_vibration(self, index: int) -> float:
+        """The stroke ``u`` [m] of wall ``index``'s vibration now (0 without one)."""
+        v = self.walls[index].vibration
+        return 0.0 if v is None else v.displacement(self.time)
 
     def add_recorder(self, fn, every: int = 1) -> Recorder:
         if int(every) < 1:
@@ -568,14 +641,14 @@ class Scene:
         self._sum_wall_forces()
 
     def _servo_arrays(self):
-        """``(on, target force, max speed, gain)`` per wall for the servo kernel; empty without servos."""
-        if not any(wall.servo is not None for wall in self.walls):
+        """``(flags, target force, max speed, gain, drive)`` per wall for the drive kernel; empty without any."""
+        if not any(wall.drive_flags() for wall in self.walls):
             return _NO_SERVO
-        on = np.array([wall.servo is not None for wall in self.walls], np.uint8)
+        on = np.array([wall.drive_flags() for wall in self.walls], np.uint8)
         target = np.array([wall.servo.target_stress * wall.area() if wall.servo else 0.0 for wall in self.walls])
         vmax = np.array([wall.servo.max_speed if wall.servo else 0.0 for wall in self.walls])
         gain = np.array([wall.servo.gain if wall.servo else 0.0 for wall in self.walls])
-        return (on, target, vmax, gain)
+        return (on, target, vmax, gain, self.wall_arrays.drive)
 
     def _burst(self, nsteps, keep_last):
         """Up to ``nsteps`` steps in one kernel call; returns the steps done (fewer where a rebuild is due).
@@ -652,10 +725,12 @@ class Scene:
         return b
 
     def _servo(self, dt):
-        on, target, vmax, gain = self._servo_arrays()
+        on, target, vmax, gain, drive = self._servo_arrays()
         if on.shape[0]:
             w = self.wall_arrays
-            servo_walls(w.axis, w.velocity, w.force, self._wall_stiffness(), on, target, vmax, gain, dt)
+            # the time at the start of the next step, as the bursts pass it
+            drive_walls(w.axis, w.velocity, w.force, self._wall_stiffness(), on, target, vmax, gain, drive, dt,
+                        self.time + dt)
 
     def _one_step(self, keep=True):
         """One step; ``keep=False`` leaves the contacts' ``fn``, ``cpoint``, ``force`` unwritten (see :meth:`run`)."""
@@ -687,7 +762,23 @@ class Scene:
         if 2.0 * dp > skin or dp + dw > skin:
             self._need_rebuild = True
 
+    def _check_loads(self):
+        """A dead-load wall too light for the step (explicit integration of the body on its contacts) stops the run.
+
+        The critical step of a mass ``M`` on a spring ``k`` is ``2 sqrt(M/k)``; half of it is
+        the limit, ``dt² k_w ≤ M``, with ``k_w`` the largest summed stiffness of the wall's
+        contacts the drive kernel met.
+        """
+        d = self.wall_arrays.drive
+        for k, wall in enumerate(self.walls):
+            if wall.load is not None and d[k, DRIVE_STIFF] > 1.0:
+                need = d[k, DRIVE_STIFF] * wall.load.mass
+                raise SimulationError(
+                    f"dead load of wall {wall.name!r} too light for the time step (by step {self.step_count}): "
+                    f"mass {wall.load.mass:.3g} kg, its contacts need >= {need:.3g} kg at dt = {self.dt:.3g} s")
+
     def _check_energy(self):
+        self._check_loads()
         ke = float(self._integ[0])
         if not math.isfinite(ke):
             raise SimulationError(f"non-finite kinetic energy at step {self.step_count}")
@@ -706,10 +797,24 @@ class Scene:
             h = -(p.pos @ self.gravity) / g
             grav = float((p.mass * g * (h - h.min() + 2.0 * rmax)).sum())
         grav += 2.0 * rmax * float(np.abs(p.ext_force).sum())
-        vw = max((s.servo.max_speed if s.servo else float(np.linalg.norm(s.velocity)) for s in self.walls),
-                 default=0.0)
+        # a dead load feeds its force over the travel, as an external force does
+        grav += 2.0 * rmax * sum(s.load.force for s in self.walls if s.load is not None)
+        vw = max((self._wall_speed_scale(k) for k in range(len(self.walls))), default=0.0)
         wall_ke = 0.5 * float(p.mass.sum()) * vw * vw
         self._energy_scale = max(ke, e["elastic"], grav, wall_ke, 1e-300)
+
+    def _wall_speed_scale(self, k) -> float:
+        """The speed [m/s] wall ``k`` may reach: servo cap, or set/body speed plus the vibration's ``A ω``."""
+        wall = self.walls[k]
+        if wall.servo is not None:
+            v = wall.servo.max_speed
+        elif wall.load is not None:
+            v = abs(float(self.wall_arrays.drive[k, DRIVE_SPEED]))
+        else:
+            v = float(np.linalg.norm(wall.velocity))
+        if wall.vibration is not None:
+            v += wall.vibration.amplitude * wall.vibration.angular_frequency
+        return v
 
     def run(self, steps: int | None = None, *, until=None, max_steps: int | None = None, checkpoint=None,
             checkpoint_every: int | None = None) -> int:

@@ -23,9 +23,10 @@ from rockfill.dem.detection.grid import GridDetector
 from rockfill.dem.laws.base import registered_laws
 from rockfill.dem.materials import Material
 from rockfill.dem.state import ContactList, Particles
-from rockfill.dem.walls import Servo, Wall, WallArrays
+from rockfill.dem.walls import DRIVE_VIB, DeadLoad, Servo, Vibration, Wall, WallArrays
 
-_VERSION = 1
+#: 2: walls may carry a dead load and a vibration (their state in ``wa_drive``)
+_VERSION = 2
 
 
 def _meta(scene) -> dict:
@@ -35,7 +36,12 @@ def _meta(scene) -> dict:
                           length=w.length, material=w.material, velocity=list(map(float, w.velocity)),
                           name=w.name, servo=None if w.servo is None else dict(
                               target_stress=w.servo.target_stress, area=w.servo.area,
-                              max_speed=w.servo.max_speed, gain=w.servo.gain)))
+                              max_speed=w.servo.max_speed, gain=w.servo.gain),
+                          load=None if w.load is None else dict(force=w.load.force, mass=w.load.mass,
+                                                                damping=w.load.damping),
+                          vibration=None if w.vibration is None else dict(
+                              amplitude=w.vibration.amplitude, angular_frequency=w.vibration.angular_frequency,
+                              phase=w.vibration.phase, start=w.vibration.start)))
     return dict(
         version=_VERSION,
         materials=[dict(young=m.young, poisson=m.poisson, density=m.density, friction_angle=m.friction_angle,
@@ -63,7 +69,7 @@ def save_checkpoint(scene, path) -> Path:
     for k, v in scene.wall_pairs.arrays().items():
         arrays["w_" + k] = v
     wa = scene.wall_arrays
-    for k in ("point", "velocity", "ref_point", "force"):
+    for k in ("point", "velocity", "ref_point", "force", "drive"):
         arrays["wa_" + k] = getattr(wa, k)
     arrays["ref_pos"] = scene._ref_pos
     arrays["integ"] = scene._integ
@@ -96,6 +102,9 @@ def load_checkpoint(path):
         meta = json.loads(bytes(data["meta"]).decode())
     except (OSError, KeyError, ValueError) as exc:
         raise InputError(f"not a readable checkpoint ({exc.__class__.__name__})", source=str(path)) from None
+    if int(meta.get("version", 1)) > _VERSION:
+        raise InputError("checkpoint written by a newer rockfill", source=str(path), field="version",
+                         value=meta.get("version"), allowed=f"<= {_VERSION}")
     s = meta["scene"]
     scene = Scene([Material(**m) for m in meta["materials"]], _law_from(meta["law"]), gravity=s["gravity"],
                   damping=s["damping"], dt=s["dt_fixed"], dt_safety=s["dt_safety"], skin=s["skin"],
@@ -106,8 +115,10 @@ def load_checkpoint(path):
                   slabs=s.get("slabs", 1))
     for w in meta["walls"]:
         servo = None if w["servo"] is None else Servo(**w["servo"])
+        load = None if w.get("load") is None else DeadLoad(**w["load"])
+        vibration = None if w.get("vibration") is None else Vibration(**w["vibration"])
         scene.walls.append(Wall(w["kind"], np.array(w["point"]), np.array(w["axis"]), w["radius"], w["length"],
-                                w["material"], np.array(w["velocity"]), servo, w["name"]))
+                                w["material"], np.array(w["velocity"]), servo, w["name"], load, vibration))
     restore_state(scene, data, meta)
     if meta.get("bonds") is not None:
         from rockfill.dem.bonds import BondList, attach_bonds
@@ -127,11 +138,14 @@ def restore_state(scene, data, meta) -> None:
     scene.pairs = ContactList(**{k: np.array(data["c_" + k]) for k in ContactList.__dataclass_fields__})
     scene.wall_pairs = ContactList(**{k: np.array(data["w_" + k]) for k in ContactList.__dataclass_fields__})
     scene.wall_arrays = WallArrays.of(scene.walls)
-    for k in ("point", "velocity", "ref_point", "force"):
+    # the drive's state (a loaded wall's speed, the vibration's step speed): not in older files
+    for k in ("point", "velocity", "ref_point", "force") + (("drive",) if "wa_drive" in data else ()):
         getattr(scene.wall_arrays, k)[:] = data["wa_" + k]
     for k, w in enumerate(scene.walls):
         w.point = scene.wall_arrays.point[k].copy()
-        w.velocity = scene.wall_arrays.velocity[k].copy()
+        # a dead-load wall's speed is the drive's state; the others' without their vibration
+        w.velocity = np.zeros(3) if w.load is not None else (
+            scene.wall_arrays.velocity[k] - scene.wall_arrays.drive[k, DRIVE_VIB] * scene.wall_arrays.axis[k])
     scene._ref_pos = np.array(data["ref_pos"])
     scene._integ = np.array(data["integ"])
     scene._wall_k = np.array(data["wall_k"])

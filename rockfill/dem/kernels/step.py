@@ -42,7 +42,7 @@ from rockfill.dem.kernels._jit import inline, kernel, pkernel, shared
 from rockfill.dem.kernels.bonds import BOND_SCRATCH, _bond_range, bond_forces_scatter, joining_bonds_onto_slab
 from rockfill.dem.kernels.forces import (_pairs_in_order, _wall_range, pair_forces_scatter, sum_wall_forces,
                                         wall_forces_scatter)
-from rockfill.dem.kernels.integrate import _leap_range_staged, leapfrog_serial, move_walls
+from rockfill.dem.kernels.integrate import _damped, _leap_range_staged, leapfrog_serial, move_walls
 from rockfill.dem.kernels.sync import STOP, barrier, load_acquire, rendezvous, store_release
 
 
@@ -154,21 +154,44 @@ def _zero_rows(members, lo, hi, join_rows, out_f, out_t):
 
 
 @inline
-def _servo_walls(wall_axis, wall_vel, wall_force, wall_k, servo, dt):
+def _drive_walls(wall_axis, wall_vel, wall_force, wall_k, servo, dt, time):
     """The wall speeds for the next step from this step's wall forces (bursts and single steps).
 
-    ``servo = (on, target_force, max_speed, gain)`` per wall, ``target_force = σ·A``. A servo
-    wall moves along its normal ``a`` at ``v = g (F_target - F_n)/(k_w dt)``, clipped to the
-    maximum speed (at the maximum speed towards the target while no sphere touches it,
-    ``k_w = 0``); ``F_n = -F·a`` is the push of the spheres, ``k_w`` their summed stiffness.
+    ``servo = (on, target_force, max_speed, gain, drive)`` per wall (``on``: the flags
+    ``DRIVE_SERVO | DRIVE_LOAD | DRIVE_VIBRATION`` of :mod:`rockfill.dem.walls`,
+    ``target_force = σ·A``, ``drive`` the rows of ``WallArrays.drive``); ``time`` is the
+    time after the step. The walls then move by ``v dt`` (:func:`move_walls`), and the next
+    step's contacts see that ``v``. Along the wall's normal ``a``:
+
+    - a servo wall moves at ``v = g (F_target - F_n)/(k_w dt)``, clipped to the maximum
+      speed (at the maximum speed towards the target while no sphere touches it,
+      ``k_w = 0``); ``F_n = -F·a`` is the push of the spheres, ``k_w`` their summed stiffness;
+    - a dead-load wall is a body of mass ``M`` pushed by ``F``: ``v += dt (F - F_n)/M``, with
+      the spheres' local damping (its coefficient in ``drive[:, 8]``); ``drive[:, 9]`` keeps
+      the largest ``dt² k_w / M`` met;
+    - a vibration adds ``(u(τ) - u(τ - dt))/dt`` with ``u(τ) = A (sin(ωτ + φ₀) - sin φ₀)``,
+      ``τ = time - start`` (``u = 0`` before the start), to either or to the wall's set
+      velocity: the wall stands at ``u(τ)`` after every step.
     """
-    on, target, vmax, gain = servo
+    on, target, vmax, gain, drive = servo
     for k in range(on.shape[0]):
-        if on[k]:
-            a0 = wall_axis[k, 0]
-            a1 = wall_axis[k, 1]
-            a2 = wall_axis[k, 2]
-            fn = -(wall_force[k, 0] * a0 + wall_force[k, 1] * a1 + wall_force[k, 2] * a2)
+        flags = on[k]
+        if flags == 0:
+            continue
+        a0 = wall_axis[k, 0]
+        a1 = wall_axis[k, 1]
+        a2 = wall_axis[k, 2]
+        fn = -(wall_force[k, 0] * a0 + wall_force[k, 1] * a1 + wall_force[k, 2] * a2)
+        vib = 0.0
+        if flags & 4:
+            # the walls move by this speed right after (move_walls): the stroke of the step just done
+            tau = time - drive[k, 5]
+            if tau > 0.0:
+                amp, w, ph = drive[k, 2], drive[k, 3], drive[k, 4]
+                u1 = amp * (math.sin(w * tau + ph) - math.sin(ph))
+                u0 = amp * (math.sin(w * (tau - dt) + ph) - math.sin(ph)) if tau > dt else 0.0
+                vib = (u1 - u0) / dt
+        if flags & 1:
             err = target[k] - fn
             kw = wall_k[k]
             if kw <= 0.0:
@@ -176,22 +199,38 @@ def _servo_walls(wall_axis, wall_vel, wall_force, wall_k, servo, dt):
             else:
                 v = gain[k] * err / (kw * dt)
             v = min(max(v, -vmax[k]), vmax[k])
+            v += vib
             wall_vel[k, 0] = v * a0
             wall_vel[k, 1] = v * a1
             wall_vel[k, 2] = v * a2
+        elif flags & 2:
+            drive[k, 6] += dt * _damped((drive[k, 0] - fn) / drive[k, 1], drive[k, 6], drive[k, 8], dt)
+            # the scene stops the run when this passes 1 (a body too light for the step)
+            drive[k, 9] = max(drive[k, 9], dt * dt * wall_k[k] / drive[k, 1])
+            v = drive[k, 6] + vib
+            wall_vel[k, 0] = v * a0
+            wall_vel[k, 1] = v * a1
+            wall_vel[k, 2] = v * a2
+        else:
+            dv = vib - drive[k, 7]
+            wall_vel[k, 0] += dv * a0
+            wall_vel[k, 1] += dv * a1
+            wall_vel[k, 2] += dv * a2
+        drive[k, 7] = vib
 
 
 @kernel
-def servo_walls(wall_axis, wall_vel, wall_force, wall_k, on, target, vmax, gain, dt):
-    """The servo walls' speeds for the next step (:func:`_servo_walls`), for the scene's single steps."""
-    _servo_walls(wall_axis, wall_vel, wall_force, wall_k, (on, target, vmax, gain), dt)
+def drive_walls(wall_axis, wall_vel, wall_force, wall_k, on, target, vmax, gain, drive, dt, time):
+    """The driven walls' speeds for the next step (:func:`_drive_walls`), for the scene's single steps."""
+    _drive_walls(wall_axis, wall_vel, wall_force, wall_k, (on, target, vmax, gain, drive), dt, time)
 
 
 @inline
-def _after_step(k, nsteps, dm, nb, gone, walls, wall_pairs, wall_sums, servo, wall_ref, skin, dt, result):
-    """The end of step ``k`` of a burst (servo, walls, checks, as :meth:`Scene._one_step`); True: stop here.
+def _after_step(k, nsteps, dm, nb, gone, walls, wall_pairs, wall_sums, servo, wall_ref, skin, dt, time, result):
+    """The end of step ``k`` of a burst (driven walls, walls, checks, as :meth:`Scene._one_step`); True: stop here.
 
     ``gone``: bonds erased in the step; they go back to contact detection, so the burst ends.
+    ``time``: the time after the step.
     """
     wkind, wpoint, waxis, wradius, wlength, wvel, wmat = walls
     wi, wj, wreal, wparams, wdelta, wnormal, wcpoint, wfn, wfs, wforce = wall_pairs
@@ -199,7 +238,7 @@ def _after_step(k, nsteps, dm, nb, gone, walls, wall_pairs, wall_sums, servo, wa
     nw = wkind.shape[0]
     if servo[0].shape[0]:
         sum_wall_forces(wj, wreal, wforce, wfn, wdelta, nw, wall_force, wall_k)
-        _servo_walls(waxis, wvel, wall_force, wall_k, servo, dt)
+        _drive_walls(waxis, wvel, wall_force, wall_k, servo, dt, time)
     dw = move_walls(wpoint, wvel, wall_ref, dt) if nw else 0.0
     result[0] = k + 1
     result[2] += gone
@@ -237,7 +276,7 @@ def slab_bursts(law, pos, vel, angvel, radius, mass, material, mats, ci, cj, rea
 
     Every sphere receives its forces in the order of :func:`slab_steps`, so a burst is
     bit-identical to as many one-launch steps. ``servo = (on, target_force, max_speed,
-    gain)`` per wall, ``wall_sums = (wall force, wall stiffness)`` (the scene's);
+    gain, drive)`` per wall (:func:`_drive_walls`), ``wall_sums = (wall force, wall stiffness)`` (the scene's);
     ``bonds`` as for :func:`slab_steps` (or ``None``) and ``clock = (step, time)`` before
     the burst; ``end_time[0]`` receives the time after it (``time + dt`` added step by step,
     as the scene adds it). The kinetic energy and the wall sums of the last step are left to the caller
@@ -303,7 +342,7 @@ def _burst_thread(law, t, pos, vel, angvel, radius, mass, material, mats, ci, cj
                 for s in range(ns):
                     gone += per_slab[s]
                     per_slab[s] = 0
-            if _after_step(k, nsteps, dm, nb, gone, walls, wall_pairs, wall_sums, servo, wall_ref, skin, dt,
+            if _after_step(k, nsteps, dm, nb, gone, walls, wall_pairs, wall_sums, servo, wall_ref, skin, dt, time,
                            result):
                 store_release(sync, STOP, 1)
             else:
@@ -395,5 +434,5 @@ def serial_bursts(law, pos, vel, angvel, orient, radius, mass, material, mats, c
         time += dt
         end_time[0] = time
         if _after_step(k, nsteps, integ[1], integ[2], gone, walls, wall_pairs, wall_sums, servo, wall_ref, skin, dt,
-                       result):
+                       time, result):
             return
