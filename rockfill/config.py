@@ -135,6 +135,12 @@ def parse_overrides(items) -> dict:
     return out
 
 
+def config_from_command_line(model: type[M], path=None, overrides=None) -> M:
+    """The config of a command: the TOML at ``path`` (the model's defaults without one) with ``--set`` items."""
+    cfg = model() if path is None else load_config(model, path)
+    return with_overrides(cfg, parse_overrides(overrides)) if overrides else cfg
+
+
 def config_changes(saved: dict, cfg: ConfigModel, *, ignore=()) -> list[str]:
     """Dotted fields in which ``cfg`` differs from a config saved as JSON (a checkpoint's).
 

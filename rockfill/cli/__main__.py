@@ -1,5 +1,5 @@
 """Command line of rockfill: ``rockfill lab …``, ``rockfill crush …``, ``rockfill oedometer …``,
-``rockfill multicrush …``, ``rockfill example``.
+``rockfill multicrush …``, ``rockfill density …``, ``rockfill example``.
 
 A thin layer: each command reads its input through the same readers the Python API uses, calls
 one public analysis function and writes its result. Bad input ends with one line on stderr and
@@ -42,13 +42,14 @@ app = typer.Typer(
 
 
 def _register() -> None:
-    from rockfill.cli import crush, example, lab, multicrush, oedometer
+    from rockfill.cli import crush, density, example, lab, multicrush, oedometer
 
     app.add_typer(lab.app, name="lab")
     app.add_typer(crush.app, name="crush")
     app.add_typer(multicrush.app, name="multicrush")
     app.command("example")(example.example)
     app.add_typer(oedometer.app, name="oedometer")
+    app.add_typer(density.app, name="density")
 
 
 def main(argv: list[str] | None = None) -> int:

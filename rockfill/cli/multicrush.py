@@ -24,11 +24,10 @@ app = typer.Typer(help="Virtual multi-particle crushing (thesis Ch. V §2): one 
 
 
 def _load(path: Path | None, set_):
-    from rockfill.config import load_config, parse_overrides, with_overrides
+    from rockfill.config import config_from_command_line
     from rockfill.experiments.multi_crushing_config import MultiCrushingConfig
 
-    cfg = MultiCrushingConfig() if path is None else load_config(MultiCrushingConfig, path)
-    return with_overrides(cfg, parse_overrides(set_)) if set_ else cfg
+    return config_from_command_line(MultiCrushingConfig, path, set_)
 
 
 @app.command()
