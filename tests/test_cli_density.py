@@ -53,6 +53,12 @@ def test_study_of_two_gradations_goes_through_the_lab_analysis_and_resumes(tmp_p
     assert len(stamps) == 2
     assert main(args) == 0
     assert stamps == {p.name: p.stat().st_mtime_ns for p in (out / "rows").glob("*.json")}
+    # a study of fewer gradations reads its rows back too (a row's key holds its own curve only)
+    one = ["density", "study", "--gradations", f"{grads}:A", "--scheduler", "serial", "--out", str(out), "--quiet",
+           *SMALL]
+    assert main(one) == 0
+    assert stamps == {p.name: p.stat().st_mtime_ns for p in (out / "rows").glob("*.json")}
+    assert list(pd.read_csv(out / "density_table.csv")["test_id"]) == ["A"]
 
 
 def test_bad_input_gets_one_line(tmp_path, capsys):

@@ -37,18 +37,24 @@ _KEEP = ("gradation", "seed", "d_max", "n_particles", "n_fines", "c_u", "c_c", "
 
 
 def density_rows(config: DryDensityConfig, gradations, seeds) -> list[dict]:
-    """One row per gradation and seed; keys hold a digest of the config (a new config runs anew)."""
+    """One row per gradation and seed; keys hold a digest of the config and of the gradation's curve.
+
+    A study run again with another config, or a gradation file edited, computes its rows anew;
+    one with more gradations or seeds reads back those it has already.
+    """
     gradations, seeds = list(gradations), list(seeds)
     if not gradations or not seeds:
         raise InputError("needs at least one gradation and one seed", field="gradations" if not gradations else "seeds")
     from rockfill.experiments.dry_density import gradation_from_spec
 
     base = json.loads(config.model_dump_json())
-    # what the results depend on: not the threads; the gradations' numbers, not only their names
-    curves = {g: [c.sizes.tolist(), c.passing.tolist()] for g in gradations
-              for c in [gradation_from_spec(g)]}
-    digest = json_digest(dict(base, run={k: v for k, v in base["run"].items() if k != "threads"}, curves=curves),
-                         10, "sha1")
+    settings = dict(base, run={k: v for k, v in base["run"].items() if k != "threads"})
+
+    def digest(g):
+        # what a row's result depends on: not the threads, nor the other gradations of the study;
+        # its gradation's numbers, not only its name
+        c = gradation_from_spec(g)
+        return json_digest(dict(settings, curve=[c.sizes.tolist(), c.passing.tolist()]), 10, "sha1")
 
     def name(g):
         # a file's gradation: its column, and a digest of the whole 'FILE:COLUMN' (two files, one column name)
@@ -56,8 +62,8 @@ def density_rows(config: DryDensityConfig, gradations, seeds) -> list[dict]:
             return g
         return re.sub(r"[^A-Za-z0-9_.=-]", "_", g.rpartition(":")[2]) + "-" + json_digest(g, 6, "sha1")
 
-    return [dict(key=f"{name(g)}_seed{s}_{digest}", base=base, gradation=g, seed=int(s))
-            for g in gradations for s in seeds]
+    keys = {g: f"{name(g)}_seed{{}}_{digest(g)}" for g in gradations}
+    return [dict(key=keys[g].format(s), base=base, gradation=g, seed=int(s)) for g in gradations for s in seeds]
 
 
 def run_density_configuration(base: dict, gradation: str, seed: int, cache: str | None = None,
