@@ -142,7 +142,7 @@ def plot_density_against_size(table: pd.DataFrame, lab: pd.DataFrame | None = No
     ax2.set_ylabel("Z_m [-]")
     h1, l1 = ax.get_legend_handles_labels()
     h2, l2 = ax2.get_legend_handles_labels()
-    ax.legend(h1 + h2, l1 + l2, fontsize=7, loc="lower right")
+    ax.legend(h1 + h2, l1 + l2, fontsize=7, loc="best")
     return ax
 
 
