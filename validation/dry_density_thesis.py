@@ -12,8 +12,9 @@ prints one line per check (PASS / FAIL):
 - vibration densifies every sample (ρ_dM above the density under the plate before it);
 - Z_m (Eq. III.3) rises with d_M ("The increased Z_m with d_M confirm again the rise of dry
   density");
-- the simulated ρ_dM lies below the measured one of Table III.1 for every d_M (the thesis: the
-  DEM's increase is lower than the laboratory's, breakage being neglected; spheres, no fines).
+- the simulated ρ_dM lies below the measured one of Table III.1 for every d_M (the thesis's DEM
+  does too: 1.804 g/cm³ at d_M = 600 mm against 2.164 from its fit of the measurements; its
+  rise with d_M is slower than the laboratory's, "related to the neglect of particle breakage").
 
 The measured densities are printed beside the simulated ones; the thesis gives its DEM
 densities only as the points of Fig. III.6 (and 1.804 g/cm³ for d_M = 600 mm).
