@@ -28,7 +28,7 @@ from __future__ import annotations
 import json
 import math
 import time as _time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
 
@@ -44,14 +44,13 @@ from rockfill.dem.measure.interactions import count_scene_contacts
 from rockfill.errors import InputError
 from rockfill.experiments.dry_density_config import BUILTIN_GRADATIONS, DryDensityConfig
 from rockfill.experiments.packing import place_in_cylinder
-from rockfill.lab.density import void_ratio
+from rockfill.lab.density import RHO_W, void_ratio
 from rockfill.lab.gradation import Gradation, curvature_coefficient, read_gradations, uniformity_coefficient
 
 __all__ = ["DryDensityResult", "DryDensityTest", "gradation_from_spec", "sizes_from_gradation"]
 
 #: bump when the pouring changes (invalidates cached samples)
 _DEPOSIT_VERSION = 1
-RHO_W = 1000.0
 
 
 def _builtin_table() -> Path:
@@ -120,8 +119,10 @@ class DryDensityResult:
         ``rho_d_poured``, ``rho_d_static``, ``rho_d_vibrated`` [kg/m³], their void ratios,
         ``z_m`` (Eq. III.3, after the vibration), sample and mould sizes, counts, times.
     history : DataFrame
-        One row per record: ``cycle``, ``time`` [s], ``plate_height`` [m] (the loaded body's,
-        without the stroke), ``rho_d`` [kg/m³], ``plate_force`` [N].
+        One row per ``record_every`` cycles: ``cycle``, ``time`` [s], ``plate_height`` [m] (the
+        loaded body's mean, without the stroke), ``rho_d`` [kg/m³] under that height, the plate's
+        mean, least and largest push ``plate_force_mean``, ``plate_force_min``,
+        ``plate_force_max`` [N], ``kinetic_energy`` [J] at the row's end.
     diameters : ndarray
         The spheres' diameters [m].
     config : DryDensityConfig
@@ -131,7 +132,6 @@ class DryDensityResult:
     history: pd.DataFrame
     diameters: np.ndarray
     config: DryDensityConfig
-    files: list = field(default_factory=list)
 
     def write(self, out) -> list[Path]:
         """``summary.json``, ``history.csv``, ``diameters.csv`` and the compaction figure into ``out``."""
@@ -211,9 +211,9 @@ class DryDensityTest:
                              value=c.max_particles, allowed=f">= {d.size} (or a larger fines_size)")
         return d
 
-    def _materials(self, friction):
+    def _materials(self):
         m = self.config.material
-        return [Material(m.young, m.poisson, m.density, friction, name="particle"),
+        return [Material(m.young, m.poisson, m.density, m.friction_angle, name="particle"),
                 Material(m.wall_young, m.poisson, m.density, m.wall_friction_angle, name="mould")]
 
     def pour_key(self) -> str:
@@ -265,7 +265,7 @@ class DryDensityTest:
         v_s = float(np.sum(math.pi / 6.0 * d ** 3))
         h = v_s / (0.3 * self.area) + 2.0 * r.max()
         pos = place_in_cylinder(r, self.rc, h, rng, grow=2.0 * float(r.max()))
-        s = Scene(self._materials(c.material.friction_angle), LinearLaw(), gravity=(0, 0, -c.run.gravity),
+        s = Scene(self._materials(), LinearLaw(), gravity=(0, 0, -c.run.gravity),
                   damping=c.material.damping, dt_safety=c.material.dt_safety, threads=c.run.threads,
                   slabs=Scene.PORTABLE_SLABS)
         s.add_spheres(pos, r, 0)

@@ -184,11 +184,8 @@ def run_density_study(config: DryDensityConfig | None = None, *, out_dir, gradat
     runs = runs.drop(columns=[c for c in ("base", "cache", "checkpoint") if c in runs.columns])
     table = density_table(runs)
     files = [write_csv(out / "density_runs.csv", runs), write_csv(out / "density_table.csv", table)]
-    lab = _lab_table().rename(columns={"d_max [mm]": "d_max [mm]"})
-    lab_cols = {"d_max [mm]": lab["d_max [mm]"], "rho_dmin [g/cm3]": lab["rho_dmin [g/cm3]"],
-                "rho_dmax [g/cm3]": lab["rho_dmax [g/cm3]"]}
     fig, ax = plt.subplots(figsize=(5.8, 4.2))
-    plot_density_against_size(table, pd.DataFrame(lab_cols), ax=ax)
+    plot_density_against_size(table, _lab_table(), ax=ax)
     ax.set_title(f"Dry density against d_M (Fig. III.6), {config.vibration.duration:g} s of vibration")
     fig.tight_layout()
     figs = save_figure(fig, out / "fig_III6_density")

@@ -44,6 +44,9 @@ from rockfill.dem.kernels.forces import (_pairs_in_order, _wall_range, pair_forc
                                         wall_forces_scatter)
 from rockfill.dem.kernels.integrate import _damped, _leap_range_staged, leapfrog_serial, move_walls
 from rockfill.dem.kernels.sync import STOP, barrier, load_acquire, rendezvous, store_release
+# the drive's flags and its columns (WallArrays.drive): compile-time constants in the kernels
+from rockfill.dem.walls import (DRIVE_AMP, DRIVE_DAMP, DRIVE_FORCE, DRIVE_LOAD, DRIVE_MASS, DRIVE_OMEGA, DRIVE_PHASE,
+                                DRIVE_SERVO, DRIVE_SPEED, DRIVE_START, DRIVE_STIFF, DRIVE_VIB, DRIVE_VIBRATION)
 
 
 @pkernel
@@ -167,8 +170,8 @@ def _drive_walls(wall_axis, wall_vel, wall_force, wall_k, servo, dt, time):
       speed (at the maximum speed towards the target while no sphere touches it,
       ``k_w = 0``); ``F_n = -F·a`` is the push of the spheres, ``k_w`` their summed stiffness;
     - a dead-load wall is a body of mass ``M`` pushed by ``F``: ``v += dt (F - F_n)/M``, with
-      the spheres' local damping (its coefficient in ``drive[:, 8]``); ``drive[:, 9]`` keeps
-      the largest ``dt² k_w / M`` met;
+      the spheres' local damping (its coefficient in ``drive[:, DRIVE_DAMP]``);
+      ``drive[:, DRIVE_STIFF]`` keeps the largest ``dt² k_w / M`` met;
     - a vibration adds ``(u(τ) - u(τ - dt))/dt`` with ``u(τ) = A (sin(ωτ + φ₀) - sin φ₀)``,
       ``τ = time - start`` (``u = 0`` before the start), to either or to the wall's set
       velocity: the wall stands at ``u(τ)`` after every step.
@@ -183,15 +186,15 @@ def _drive_walls(wall_axis, wall_vel, wall_force, wall_k, servo, dt, time):
         a2 = wall_axis[k, 2]
         fn = -(wall_force[k, 0] * a0 + wall_force[k, 1] * a1 + wall_force[k, 2] * a2)
         vib = 0.0
-        if flags & 4:
+        if flags & DRIVE_VIBRATION:
             # the walls move by this speed right after (move_walls): the stroke of the step just done
-            tau = time - drive[k, 5]
+            tau = time - drive[k, DRIVE_START]
             if tau > 0.0:
-                amp, w, ph = drive[k, 2], drive[k, 3], drive[k, 4]
+                amp, w, ph = drive[k, DRIVE_AMP], drive[k, DRIVE_OMEGA], drive[k, DRIVE_PHASE]
                 u1 = amp * (math.sin(w * tau + ph) - math.sin(ph))
                 u0 = amp * (math.sin(w * (tau - dt) + ph) - math.sin(ph)) if tau > dt else 0.0
                 vib = (u1 - u0) / dt
-        if flags & 1:
+        if flags & DRIVE_SERVO:
             err = target[k] - fn
             kw = wall_k[k]
             if kw <= 0.0:
@@ -203,20 +206,22 @@ def _drive_walls(wall_axis, wall_vel, wall_force, wall_k, servo, dt, time):
             wall_vel[k, 0] = v * a0
             wall_vel[k, 1] = v * a1
             wall_vel[k, 2] = v * a2
-        elif flags & 2:
-            drive[k, 6] += dt * _damped((drive[k, 0] - fn) / drive[k, 1], drive[k, 6], drive[k, 8], dt)
+        elif flags & DRIVE_LOAD:
+            mass = drive[k, DRIVE_MASS]
+            drive[k, DRIVE_SPEED] += dt * _damped((drive[k, DRIVE_FORCE] - fn) / mass, drive[k, DRIVE_SPEED],
+                                                  drive[k, DRIVE_DAMP], dt)
             # the scene stops the run when this passes 1 (a body too light for the step)
-            drive[k, 9] = max(drive[k, 9], dt * dt * wall_k[k] / drive[k, 1])
-            v = drive[k, 6] + vib
+            drive[k, DRIVE_STIFF] = max(drive[k, DRIVE_STIFF], dt * dt * wall_k[k] / mass)
+            v = drive[k, DRIVE_SPEED] + vib
             wall_vel[k, 0] = v * a0
             wall_vel[k, 1] = v * a1
             wall_vel[k, 2] = v * a2
         else:
-            dv = vib - drive[k, 7]
+            dv = vib - drive[k, DRIVE_VIB]
             wall_vel[k, 0] += dv * a0
             wall_vel[k, 1] += dv * a1
             wall_vel[k, 2] += dv * a2
-        drive[k, 7] = vib
+        drive[k, DRIVE_VIB] = vib
 
 
 @kernel
