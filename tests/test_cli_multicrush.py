@@ -51,10 +51,8 @@ def test_study_writes_the_figures_and_resumes(tmp_path, capsys):
     assert main(args) == 0
     assert {p.name: p.stat().st_mtime_ns for p in (out / "rows").glob("*.json")} == stamps
     assert pd.read_csv(out / "multi_runs.csv").equals(runs)
-    # another config in the same folder computes its own rows (the config is in the keys)
-    assert main(args + ["--set", "run.failure_fraction=0.06"]) == 0
-    assert len(list((out / "rows").glob("*.json"))) == 6
-    assert not pd.read_csv(out / "multi_runs.csv").equals(runs)
+    # (another config in the same folder gets rows of its own: its keys differ,
+    # tests/experiments/test_multi_crushing.py::test_study_rows_draw_distinct_balls_per_pack)
 
 
 @pytest.mark.parametrize("args, field", [

@@ -260,6 +260,10 @@ class BreakageProcessor:
         Source of fragment strengths.
     dt_target : float, optional
         Normal time step [s] with density scaling; default the scene's time step now.
+    loading_walls : sequence of int, optional
+        The walls that load the sample, stopped while the processor runs (Fig. V.8: loading
+        paused); default every wall. Walls left out keep their servo or velocity: the
+        confining walls of a triaxial test hold σ_3 through the breakage.
 
     Notes
     -----
@@ -268,7 +272,7 @@ class BreakageProcessor:
     """
 
     def __init__(self, scene, strength: WeibullStrength, settings: BreakageSettings | None = None, *, rng=None,
-                 dt_target: float | None = None):
+                 dt_target: float | None = None, loading_walls=None):
         if not isinstance(strength, WeibullStrength):
             raise InputError("not a WeibullStrength", source="BreakageProcessor", field="strength",
                              value=type(strength).__name__)
@@ -282,6 +286,12 @@ class BreakageProcessor:
         self.total_broken = 0
         self.events: list[dict] = []
         self._paused = None
+        self.loading_walls = None if loading_walls is None else tuple(int(k) for k in loading_walls)
+        if self.loading_walls is not None:
+            bad = [k for k in self.loading_walls if not 0 <= k < len(scene.walls)]
+            if bad:
+                raise InputError("no such wall", source="BreakageProcessor", field="loading_walls", value=bad[0],
+                                 allowed=f"0 ... {len(scene.walls) - 1}")
         p = scene.particles
         if p.n == 0:
             raise InputError("no spheres in the scene", source="BreakageProcessor")
@@ -430,8 +440,9 @@ class BreakageProcessor:
             return
         s = self.scene
         self._paused = []
-        for k, w in enumerate(s.walls):
-            self._paused.append((w.servo, w.velocity.copy()))
+        for k in range(len(s.walls)) if self.loading_walls is None else self.loading_walls:
+            w = s.walls[k]
+            self._paused.append((k, w.servo, w.velocity.copy()))
             w.servo = None
             s.set_wall_velocity(k, np.zeros(3))
 
@@ -439,7 +450,7 @@ class BreakageProcessor:
         if self._paused is None:
             return
         s = self.scene
-        for k, (servo, vel) in enumerate(self._paused):
+        for k, servo, vel in self._paused:
             s.walls[k].servo = servo
             s.set_wall_velocity(k, vel)
         self._paused = None

@@ -1,5 +1,5 @@
 """Command line of rockfill: ``rockfill lab …``, ``rockfill crush …``, ``rockfill oedometer …``,
-``rockfill multicrush …``, ``rockfill density …``, ``rockfill example``.
+``rockfill multicrush …``, ``rockfill density …``, ``rockfill triaxial …``, ``rockfill example``.
 
 A thin layer: each command reads its input through the same readers the Python API uses, calls
 one public analysis function and writes its result. Bad input ends with one line on stderr and
@@ -42,7 +42,7 @@ app = typer.Typer(
 
 
 def _register() -> None:
-    from rockfill.cli import crush, density, example, lab, multicrush, oedometer
+    from rockfill.cli import crush, density, example, lab, multicrush, oedometer, triaxial
 
     app.add_typer(lab.app, name="lab")
     app.add_typer(crush.app, name="crush")
@@ -50,6 +50,7 @@ def _register() -> None:
     app.command("example")(example.example)
     app.add_typer(oedometer.app, name="oedometer")
     app.add_typer(density.app, name="density")
+    app.add_typer(triaxial.app, name="triaxial")
 
 
 def main(argv: list[str] | None = None) -> int:

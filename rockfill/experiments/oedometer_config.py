@@ -19,7 +19,8 @@ from rockfill.breakage.strength import TABLE_V2, WEIBULL_MODULUS, WeibullStrengt
 from rockfill.config import ConfigModel
 from rockfill.errors import InputError
 
-__all__ = ["BreakageConfig", "LoadingConfig", "MaterialConfig", "OedometerConfig", "OutputConfig", "SampleConfig"]
+__all__ = ["BreakageConfig", "LoadingConfig", "MaterialConfig", "OedometerConfig", "OutputConfig", "SampleConfig",
+           "reference_expansion_time", "table_v2_strength"]
 
 _ROWS = {round(k, 6): v for k, v in TABLE_V2.items()}
 
@@ -29,6 +30,29 @@ def _row(d_n: float):
     if key not in _ROWS:
         return None
     return _ROWS[key]
+
+
+def table_v2_strength(nominal_diameter: float, breakage: "BreakageConfig") -> WeibullStrength:
+    """The strength law of a sample of nominal size ``d_n`` [m] (Eqs. V.12, V.16).
+
+    ``q_0`` at ``d_n`` is ``breakage.q_s`` or else Table V.2's ``q_s`` of that row; Weibull
+    modulus ``breakage.weibull_modulus``.
+    """
+    if breakage.q_s is not None:
+        q0 = breakage.q_s
+    else:
+        row = _row(nominal_diameter)
+        if row is None:
+            raise InputError("no Table V.2 row: set breakage.q_s", field="breakage.q_s", value=nominal_diameter)
+        q0 = row.q_s
+    return WeibullStrength(q0, nominal_diameter, breakage.weibull_modulus)
+
+
+def reference_expansion_time(d_min: float, breakage: "BreakageConfig", material: "MaterialConfig") -> float:
+    """``expansion_steps · dynamic_dt_factor · dt_safety · (d_min/2) sqrt(ρ/E)`` [s]: the expansion's
+    reduced steps at the P-wave step of the smallest initial ball ``d_min`` [m]."""
+    b, m = breakage, material
+    return b.expansion_steps * b.dynamic_dt_factor * m.dt_safety * 0.5 * d_min * math.sqrt(m.density / m.young)
 
 
 class SampleConfig(ConfigModel):
@@ -194,19 +218,10 @@ class OedometerConfig(ConfigModel):
         the smallest size of the grading (Table V.2): the P-wave step of the smallest initial
         ball, so it scales with d_n (the rule of the shipped configs' ``expansion_time``).
         """
-        b, m = self.breakage, self.material
-        d_min = self.sample.grading()[0]
-        return b.expansion_steps * b.dynamic_dt_factor * m.dt_safety * 0.5 * d_min * math.sqrt(m.density / m.young)
+        return reference_expansion_time(self.sample.grading()[0], self.breakage, self.material)
 
     def strength_law(self) -> WeibullStrength:
-        if self.breakage.q_s is not None:
-            q0 = self.breakage.q_s
-        else:
-            row = _row(self.sample.nominal_diameter)
-            if row is None:
-                raise InputError("no Table V.2 row: set breakage.q_s", field="breakage.q_s")
-            q0 = row.q_s
-        return WeibullStrength(q0, self.sample.nominal_diameter, self.breakage.weibull_modulus)
+        return table_v2_strength(self.sample.nominal_diameter, self.breakage)
 
     def levels(self) -> np.ndarray:
         """Stress levels after the pre-compression [Pa]: k·increment up to ``final_stress``."""

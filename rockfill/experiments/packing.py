@@ -1,8 +1,8 @@
-"""Loose starting positions of spheres in a cylinder, for a deposition under gravity.
+"""Loose starting positions of spheres in a cylinder or a box, for a deposition under gravity.
 
 Room: experiments, sample preparation shared by the virtual tests that pour balls into a
-container (the oedometer, C5, and the multi-particle crushing test, C4). Pure NumPy; nothing of
-the engine. Holds :func:`place_in_cylinder`.
+container (the oedometer, C5, the multi-particle crushing test, C4, and the triaxial test, C7).
+Pure NumPy; nothing of the engine. Holds :func:`place_in_cylinder` and :func:`place_in_box`.
 """
 
 from __future__ import annotations
@@ -11,7 +11,7 @@ import math
 
 import numpy as np
 
-__all__ = ["place_in_cylinder"]
+__all__ = ["place_in_box", "place_in_cylinder"]
 
 
 def place_in_cylinder(radii, rc: float, height: float, rng: np.random.Generator, *, grow: float) -> np.ndarray:
@@ -56,4 +56,44 @@ def place_in_cylinder(radii, rc: float, height: float, rng: np.random.Generator,
             x = np.array([0.0, 0.0, h - rk])
         pos[k] = x
         placed += 1
+    return pos
+
+
+def place_in_box(radii, width: float, height: float, rng: np.random.Generator, *, grow: float) -> np.ndarray:
+    """Positions of non-overlapping spheres drawn at random inside a box of square base.
+
+    As :func:`place_in_cylinder`, in the box ``|x|, |y| <= width/2``, ``0 <= z <= height``
+    (centres at least ``r`` from every face); a sphere that finds no free place makes the box
+    ``grow`` taller and is put at its centre line at the new top.
+
+    Parameters
+    ----------
+    radii : array_like (n,)
+        Sphere radii [m], placed in this order.
+    width : float
+        Side of the square base [m], centred on the z axis.
+    height : float
+        Height of the box to fill [m].
+    rng : numpy.random.Generator
+    grow : float
+        Extra height [m] added each time a sphere finds no room.
+
+    Returns
+    -------
+    ndarray (n, 3)
+        Sphere centres [m].
+    """
+    r = np.asarray(radii, float)
+    h = float(height)
+    half = 0.5 * float(width)
+    pos = np.zeros((r.size, 3))
+    for k, rk in enumerate(r):
+        for _ in range(20000):
+            x = np.array([rng.uniform(rk - half, half - rk), rng.uniform(rk - half, half - rk), rng.uniform(rk, h - rk)])
+            if k == 0 or np.all(((pos[:k] - x) ** 2).sum(1) >= (r[:k] + rk) ** 2):
+                break
+        else:
+            h += grow
+            x = np.array([0.0, 0.0, h - rk])
+        pos[k] = x
     return pos

@@ -180,6 +180,10 @@ def test_study_rows_draw_distinct_balls_per_pack(quick):
         balls = [r["replaced"] for r in rows if r["pack_seed"] == s]
         assert len(set(balls)) == 4
     assert rows == study_rows(quick, packs=3, per_pack=4, seed=5)
+    # another config, the same balls: rows of its own (a study folder never mixes two configs)
+    other = study_rows(with_overrides(quick, {"run.failure_fraction": 0.06}), packs=3, per_pack=4, seed=5)
+    assert [r["replaced"] for r in other] == [r["replaced"] for r in rows]
+    assert not {r["key"] for r in other} & {r["key"] for r in rows}
     with pytest.raises(InputError, match="per_pack"):
         study_rows(quick, packs=1, per_pack=25)
 

@@ -106,8 +106,9 @@ class TriaxialIndexes:
             e = self.dilatancy_axial_strain
             ax_v.plot(e * 100, np.interp(e, rec.axial_strain, rec.volumetric_strain) * 100, "ko",
                       label="phase transformation")
-        ax_q.legend(fontsize="small")
-        ax_v.legend(fontsize="small")
+        for ax in axes:
+            if ax.get_legend_handles_labels()[0]:  # the ε_v panel has none without a phase transformation
+                ax.legend(fontsize="small")
         return axes
 
 

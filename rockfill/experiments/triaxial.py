@@ -1,0 +1,591 @@
+"""The virtual drained triaxial test with particle breakage (SPEC C7, thesis Ch. V §6, Ch. VI §2).
+
+``TriaxialTest(config).run() → TriaxialResult``: balls of uniform size (a Table V.2 grading)
+are deposited under gravity, frictionless, in a box of square base; gravity is switched off,
+and six rigid walls consolidate the sample isotropically to σ_3 with stress servos (the four
+side walls and the top; the bottom stays), still frictionless by default
+(``loading.frictionless_consolidation``: the densest sample, as the lab compacts its
+specimens to D_r = 0.9), then with friction restored. Then the top platen
+shears it by axial strain increments while the four side walls hold σ_3: after each
+increment the platen stands still, the sample is balanced, the breakage processor of the
+oedometer (Fig. V.8, q_CN or any other criterion) breaks what has to break, and the test
+takes one reading once nothing breaks any more. Hertz–Mindlin with Table V.3, strengths
+of Table V.2 with size hardening (Eqs. V.12, V.16), as in the oedometer.
+
+The boundary is the one of YADE's ``TriaxialTest`` (six servo-controlled rigid walls round a
+cuboid), not the lab's flexible membrane round a cylinder: its side walls stay plane, so the
+sample cannot bulge or form a shear band that meets a wall. The servo of a side wall holds
+``σ_3 · H · W`` with the height and width of the moment (updated every
+``loading.area_every`` steps).
+
+The readings are a :class:`~rockfill.records.TriaxialRecord` (ε_a, q = σ_1 − σ_3, ε_v,
+contraction positive) that goes through the lab's own analysis
+(:func:`rockfill.lab.triaxial.triaxial_indexes`: failure, φ_f, E_1, K_1, M_f, M_d), with the
+gradation by mass and by number at every reading for the lab's breakage indices.
+
+Room: experiments, the virtual triaxial test. May touch :mod:`rockfill.dem`,
+:mod:`rockfill.breakage`, :mod:`rockfill.config`, :mod:`rockfill.records`, :mod:`rockfill.lab`
+(gradations, triaxial indexes, breakage indices), :mod:`.triaxial_config`, :mod:`.packing` and the
+oedometer's per-step row builders.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import time as _time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from rockfill.breakage.processor import BreakageProcessor, BreakageSettings, compute_sphere_stresses, \
+    unbalanced_force_ratio
+from rockfill.breakage.replacement import comminution_limit
+from rockfill.config import config_changes, json_digest
+from rockfill.dem import HertzMindlinLaw, Material, Scene, Servo, load_checkpoint, plane, save_checkpoint
+from rockfill.dem.measure import void_ratio_box
+from rockfill.dem.portable import cube, dot3
+from rockfill.dem.resize import set_material
+from rockfill.errors import InputError
+from rockfill.experiments.oedometer_result import gradation_rows
+from rockfill.experiments.packing import place_in_box
+from rockfill.experiments.triaxial_config import TriaxialConfig
+from rockfill.records import TriaxialRecord
+
+__all__ = ["TriaxialConfig", "TriaxialResult", "TriaxialTest", "read_triaxial_result", "run_triaxial"]
+
+#: wall rows of the scene: the bottom, the four sides (normals +x, −x, +y, −y), the top
+BOTTOM, X_LOW, X_HIGH, Y_LOW, Y_HIGH, TOP = range(6)
+SIDES = (X_LOW, X_HIGH, Y_LOW, Y_HIGH)
+
+#: bump when the deposition changes (invalidates cached deposits)
+_DEPOSIT_VERSION = 1
+
+#: packing fraction the deposited sample is sized for (frictionless balls poured under gravity)
+_DEPOSIT_FRACTION = 0.6
+
+
+@dataclass(frozen=True)
+class TriaxialResult:
+    """Result of :meth:`TriaxialTest.run`.
+
+    Attributes
+    ----------
+    record : TriaxialRecord
+        ε_a, q = σ_1 − σ_3 [Pa] and ε_v (contraction positive) from the start of the shear, at
+        σ_3 = ``loading.confining_stress`` (origin ``"simulation"``).
+    curve : DataFrame
+        One row per reading (``reading`` 0 = end of consolidation): ``eps_a``, ``eps_v``, ``q``,
+        ``sigma_1``, ``sigma_3`` (mean of the side walls), ``sigma_x``, ``sigma_y``, ``p``,
+        ``q_moving`` (q as the platen stopped, before the balance), ``q_after_breakage`` (after the
+        breakage that reading's load caused, the platen still; NaN without breakage) [Pa],
+        ``e``, ``height``, ``width_x``, ``width_y`` [m], ``n_particles``, ``mass`` [kg],
+        ``solid_volume`` [m³], ``mean_cn``, ``broken`` (at that reading), ``broken_total``,
+        ``waves``, ``steps``, ``sim_time``, ``wall_time`` [s], ``dt`` [s], ``d_min`` [m],
+        ``unbalanced``, ``settled`` (False where the hold ran out of ``loading.max_hold_time``).
+    gradation : DataFrame
+        ``reading, eps_a, size, passing_mass, passing_count`` [%]: the sample of each reading.
+    initial_diameters, diameters : ndarray
+        Sphere diameters [m] at the start of the shear and at the end (after the breakage of
+        the last reading).
+    config : TriaxialConfig
+    events : list of dict
+        The breakage processor's event log.
+    """
+
+    record: TriaxialRecord
+    curve: pd.DataFrame
+    gradation: pd.DataFrame
+    initial_diameters: np.ndarray
+    diameters: np.ndarray
+    config: TriaxialConfig
+    events: list = field(default_factory=list, repr=False)
+
+    def indexes(self):
+        """The lab's indexes of the record (:func:`rockfill.lab.triaxial.triaxial_indexes`)."""
+        from rockfill.lab.triaxial import triaxial_indexes
+
+        return triaxial_indexes(self.record)
+
+    def relative_breakage(self) -> float:
+        """Hardin's relative breakage B_r [-] of the final sample (by mass) against the consolidated one."""
+        from rockfill.lab.breakage_indices import relative_breakage_hardin
+        from rockfill.lab.gradation import Gradation
+
+        sieves = np.unique(self.gradation["size"].to_numpy())
+        g0, g1 = (Gradation.from_particles(d, cube(d), sizes=sieves, by="mass", name=name)
+                  for d, name in ((self.initial_diameters, "consolidated"), (self.diameters, "final")))
+        return float(relative_breakage_hardin(g0, g1).B_r)
+
+    def summary(self) -> dict:
+        ix = self.indexes()
+        c = self.curve
+        return dict(name=self.config.name, nominal_diameter=self.config.sample.nominal_diameter,
+                    confining_stress=self.record.confining_stress,
+                    criterion=self.config.breakage.criterion if self.config.breakage.enabled else "none",
+                    n_initial=int(self.initial_diameters.size), n_final=int(self.diameters.size),
+                    broken_total=int(c["broken_total"].iloc[-1]), relative_breakage=self.relative_breakage(),
+                    failure_criterion=ix.failure_criterion, failure_axial_strain=ix.failure_axial_strain,
+                    failure_deviator=ix.failure_deviator, friction_angle_deg=math.degrees(ix.friction_angle),
+                    failure_stress_ratio=ix.failure_stress_ratio, secant_modulus=ix.secant_modulus,
+                    bulk_modulus=ix.bulk_modulus, dilatancy_stress_ratio=ix.dilatancy_stress_ratio,
+                    e_start=float(c["e"].iloc[0]), e_end=float(c["e"].iloc[-1]),
+                    width=float(c["width_x"].iloc[0]), height=float(c["height"].iloc[0]),
+                    steps=int(c["steps"].sum()), wall_time=float(c["wall_time"].sum()),
+                    all_settled=bool(c["settled"].all()))
+
+    def plot(self, axes=None):
+        """q–ε_a and ε_v–ε_a with the failure and phase-transformation points (the lab's figure)."""
+        return self.indexes().plot(axes=axes)
+
+    def write(self, directory) -> list[Path]:
+        """``curve.csv``, ``gradation.csv``, ``diameters.csv``, ``events.csv``, ``summary.json``, the figure."""
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+
+        from rockfill.breakage.processor import events_table
+        from rockfill.report.output import save_figure, write_csv, write_json
+
+        d = Path(directory)
+        d.mkdir(parents=True, exist_ok=True)
+        diam = pd.DataFrame({"diameter": self.diameters})
+        out = [write_csv(d / "curve.csv", self.curve), write_csv(d / "gradation.csv", self.gradation),
+               write_csv(d / "diameters.csv", diam),
+               write_csv(d / "initial_diameters.csv", pd.DataFrame({"diameter": self.initial_diameters})),
+               write_csv(d / "events.csv", events_table(self.events)),
+               write_json(d / "summary.json", dict(config=self.config.model_dump(), summary=self.summary()))]
+        fig, axes = plt.subplots(2, 1, figsize=(5.5, 6.5), sharex=True)
+        self.plot(axes=axes)
+        axes[0].set_title(f"{self.config.name}: σ_3 = {self.record.confining_stress / 1e3:g} kPa, "
+                          f"d_n = {self.config.sample.nominal_diameter * 1e3:g} mm")
+        fig.tight_layout()
+        out += save_figure(fig, d / "triaxial")
+        plt.close(fig)
+        return out
+
+
+def _record(config: TriaxialConfig, curve: pd.DataFrame, d_max: float) -> TriaxialRecord:
+    c = curve
+    return TriaxialRecord(config.name, c["eps_a"].to_numpy(), c["q"].to_numpy(), c["eps_v"].to_numpy(),
+                          config.loading.confining_stress, max_size=d_max, origin="simulation",
+                          meta=dict(nominal_diameter=config.sample.nominal_diameter,
+                                    criterion=config.breakage.criterion if config.breakage.enabled else "none"))
+
+
+class TriaxialTest:
+    """Virtual drained triaxial test (SPEC C7). See the module docstring.
+
+    Parameters
+    ----------
+    config : TriaxialConfig
+
+    Examples
+    --------
+    >>> t = TriaxialTest(TriaxialConfig())
+    >>> round(t.config.strain_rate(), 4)   # 1/s at I = 1e-4, d_n = 10 mm, σ_3 = 300 kPa
+    0.1095
+    """
+
+    def __init__(self, config: TriaxialConfig):
+        if not isinstance(config, TriaxialConfig):
+            raise InputError("not a TriaxialConfig", source="TriaxialTest", value=type(config).__name__)
+        self.config = config
+        self.scene: Scene | None = None
+        self.processor: BreakageProcessor | None = None
+
+    # ------------------------------------------------------------------ geometry and measures
+    def widths(self) -> tuple[float, float]:
+        pt = self.scene.wall_arrays.point
+        return float(pt[X_HIGH, 0] - pt[X_LOW, 0]), float(pt[Y_HIGH, 1] - pt[Y_LOW, 1])
+
+    def height(self) -> float:
+        pt = self.scene.wall_arrays.point
+        return float(pt[TOP, 2] - pt[BOTTOM, 2])
+
+    def _push(self, k) -> float:
+        w = self.scene.wall_arrays
+        return -dot3(w.force[k], w.axis[k])
+
+    def stresses(self) -> dict:
+        """``sigma_1`` (top), ``sigma_x``, ``sigma_y`` (means of the two walls of each pair), ``sigma_3`` [Pa]."""
+        wx, wy = self.widths()
+        h = self.height()
+        sx = 0.5 * (self._push(X_LOW) + self._push(X_HIGH)) / (h * wy)
+        sy = 0.5 * (self._push(Y_LOW) + self._push(Y_HIGH)) / (h * wx)
+        return dict(sigma_1=self._push(TOP) / (wx * wy), sigma_x=sx, sigma_y=sy, sigma_3=0.5 * (sx + sy))
+
+    def void_ratio(self) -> float:
+        p = self.scene.particles
+        pt = self.scene.wall_arrays.point
+        lower = (pt[X_LOW, 0], pt[Y_LOW, 1], pt[BOTTOM, 2])
+        upper = (pt[X_HIGH, 0], pt[Y_HIGH, 1], pt[TOP, 2])
+        return void_ratio_box(p.pos, p.radius, lower, upper)
+
+    def update_areas(self, scene=None) -> None:
+        """Set each servo's loaded area to the present face of the box (a recorder of the scene)."""
+        s = self.scene
+        wx, wy = self.widths()
+        h = self.height()
+        areas = {X_LOW: h * wy, X_HIGH: h * wy, Y_LOW: h * wx, Y_HIGH: h * wx, TOP: wx * wy}
+        for k, a in areas.items():
+            if k < len(s.walls) and s.walls[k].servo is not None:
+                s.walls[k].servo.area = a
+
+    # ------------------------------------------------------------------ building
+    def _generate(self):
+        sc = self.config.sample
+        rng = np.random.default_rng(sc.seed)
+        lo, hi = sc.grading()
+        d = rng.uniform(lo, hi, sc.n_balls)
+        r = np.sort(0.5 * d)[::-1]
+        vol = 4.0 / 3.0 * math.pi * float(cube(r).sum())
+        width = (vol / (_DEPOSIT_FRACTION * sc.slenderness)) ** (1.0 / 3.0)
+        if width < 3 * hi:
+            raise InputError("too few balls for a box 3 balls wide", source=self.config.name, field="sample.n_balls",
+                             value=sc.n_balls, allowed=f"more balls (the box would be {width * 1e3:.3g} mm wide)")
+        h = vol / (self.config.loading.deposit_packing * width * width) + 2 * hi
+        return place_in_box(r, width, h, rng, grow=2 * hi), r, width
+
+    def deposit_key(self) -> str:
+        """Hash of what the deposition depends on (the cache file name): sample, material, deposit settings."""
+        c = json.loads(self.config.model_dump_json())
+        dep = {k: v for k, v in c["loading"].items() if k.startswith("deposit_")}
+        return json_digest(dict(version=_DEPOSIT_VERSION, sample=c["sample"], material=c["material"], loading=dep), 16)
+
+    def _deposit(self):
+        c = self.config
+        m = c.material
+        pos, r, width = self._generate()
+        ball0 = Material(m.young, m.poisson, m.density, 0.0, name="ball (deposition)")
+        wall = Material(m.wall_young, m.wall_poisson, m.density, m.wall_friction_angle, name="wall")
+        s = Scene([ball0, wall], HertzMindlinLaw(), gravity=(0, 0, -c.loading.deposit_gravity), damping=m.damping,
+                  dt_safety=m.dt_safety, slabs=Scene.PORTABLE_SLABS)
+        s.add_spheres(pos, r, 0)
+        half = 0.5 * width
+        s.add_wall(plane((0, 0, 0), (0, 0, 1), material=1, name="bottom"))
+        s.add_wall(plane((-half, 0, 0), (1, 0, 0), material=1, name="x-"))
+        s.add_wall(plane((half, 0, 0), (-1, 0, 0), material=1, name="x+"))
+        s.add_wall(plane((0, -half, 0), (0, 1, 0), material=1, name="y-"))
+        s.add_wall(plane((0, half, 0), (0, -1, 0), material=1, name="y+"))
+        s.dt = m.dt_safety * s.critical_timestep()
+        self.scene = s
+        g = c.loading.deposit_gravity
+        e_ref = float((s.particles.mass * g * r).sum())
+        while s.time < c.loading.deposit_max_time:
+            s.run(500)
+            n_c = s.contacts.fn.size + s.wall_contacts.fn.size
+            if n_c >= s.particles.n and s.kinetic_energy_now() < c.loading.deposit_energy_ratio * e_ref:
+                break
+        self.deposit_time = s.time
+
+    def build(self, *, cache=None) -> Scene:
+        """Deposit the sample (or load the deposit from ``cache``), add the top, consolidate to σ_3.
+
+        ``cache``: a folder of deposits (:meth:`deposit_key`); tests at several σ_3 of one
+        sample share one deposition, bit for bit.
+        """
+        path = None if cache is None else Path(cache) / f"triaxial_deposit_{self.deposit_key()}"
+        if path is not None and path.with_suffix(".npz").exists() and path.with_suffix(".json").exists():
+            self.scene = load_checkpoint(path.with_suffix(".npz"))
+            self.deposit_time = json.loads(path.with_suffix(".json").read_text())["deposit_time"]
+        else:
+            self._deposit()
+            if path is not None:
+                from rockfill.atomic import atomic_write_text
+
+                path.parent.mkdir(parents=True, exist_ok=True)
+                save_checkpoint(self.scene, path.with_suffix(".npz"))
+                atomic_write_text(path.with_suffix(".json"), json.dumps(dict(deposit_time=self.deposit_time)))
+        c = self.config
+        s = self.scene
+        if not c.loading.frictionless_consolidation:
+            self._restore_friction()
+        s.gravity[:] = 0.0
+        p = s.particles
+        ztop = float((p.pos[:, 2] + p.radius).max())
+        lc = c.loading
+        s.add_wall(plane((0, 0, ztop + 0.05 * float(p.radius.min())), (0, 0, -1), material=1, name="top",
+                         servo=Servo(lc.confining_stress, 1.0, c.wall_speed(), lc.servo_gain)))
+        for k in SIDES:
+            s.walls[k].servo = Servo(lc.confining_stress, 1.0, c.wall_speed(), lc.servo_gain)
+        self.update_areas()
+        self._recorder = s.add_recorder(self.update_areas, lc.area_every)
+        return s
+
+    def _restore_friction(self):
+        m = self.config.material
+        set_material(self.scene, 0, Material(m.young, m.poisson, m.density, m.friction_angle, name="ball"))
+
+    # ------------------------------------------------------------------ phases
+    def _balanced(self, walls) -> bool:
+        lc = self.config.loading
+        target = lc.confining_stress
+        ok = all(abs(self._push(k) / self.scene.walls[k].servo.area - target) < lc.stress_tolerance * target
+                 for k in walls)
+        return ok and self._push(TOP) > 0 and unbalanced_force_ratio(self.scene) < lc.unbalanced_tolerance
+
+    def _settle(self, walls) -> bool:
+        """Run until each servo wall of ``walls`` holds σ_3 and the pack is balanced; False on time-out."""
+        s = self.scene
+        lc = self.config.loading
+        t0 = s.time
+        while True:
+            s.run(lc.check_every)
+            if self._balanced(walls):
+                return True
+            if s.time - t0 > lc.max_hold_time:
+                return False
+
+    def _hold(self, walls, ph) -> tuple[bool, int, int]:
+        """Balance, break, balance again … until nothing breaks (Fig. V.8 at one reading)."""
+        broken = waves = 0
+        while True:
+            w0, k0 = _time.perf_counter(), self.scene.step_count
+            settled = self._settle(walls)
+            ph["steps_hold"] += self.scene.step_count - k0
+            ph["wall_hold"] += _time.perf_counter() - w0
+            if self.processor is None:
+                return settled, broken, waves
+            rep = self.processor.process()
+            broken += rep.broken
+            waves += rep.waves
+            ph["steps_breakage"] += rep.steps
+            ph["wall_breakage"] += rep.wall_expansion + rep.wall_dynamic + rep.wall_critical
+            if rep.broken == 0:
+                return settled, broken, waves
+
+    def _move_platen(self, target_height) -> int:
+        """Move the top down to ``target_height`` at the platen speed; the last step lands on it exactly."""
+        s = self.scene
+        dist = self.height() - target_height
+        if dist <= 0:
+            return 0
+        v = self.config.platen_speed(self._h0)
+        n = int(math.floor(dist / (v * s.dt)))
+        done = 0
+        if n:
+            s.set_wall_velocity(TOP, (0.0, 0.0, -v))
+            done += s.run(n)
+        rest = self.height() - target_height
+        if rest > 0:
+            s.set_wall_velocity(TOP, (0.0, 0.0, -rest / s.dt))
+            done += s.run(1)
+        s.set_wall_velocity(TOP, (0.0, 0.0, 0.0))
+        return done
+
+    def _new_processor(self, d50):
+        b = self.config.breakage
+        st = BreakageSettings(criterion=b.criterion, m_s=b.m_s, m_t=b.resolved_m_t(),
+                              d_limit=comminution_limit(d50, b.d_limit_factor), expansion_steps=b.expansion_steps,
+                              initial_fraction=b.initial_fraction, dynamic_dt_factor=b.dynamic_dt_factor,
+                              critical_unbalanced=b.critical_unbalanced, max_dynamic_time=b.max_dynamic_time,
+                              quiet_time=b.quiet_time, detect_every=b.detect_every,
+                              expansion_every=b.expansion_every, expansion_time=b.expansion_time,
+                              density_scaling=b.density_scaling)
+        return BreakageProcessor(self.scene, self.config.strength_law(), st, rng=self.config.sample.seed + 7919,
+                                 dt_target=b.target_dt if b.density_scaling else None, loading_walls=(TOP,))
+
+    # ------------------------------------------------------------------ readings
+    def _measure(self, k, eps_target, rows, extra):
+        # the servos' areas of this moment, so that a run resumed here starts from the same ones
+        self.update_areas()
+        s = self.scene
+        p = s.particles
+        c = self.config
+        d = 2.0 * p.radius
+        true_mass = c.material.density * 4.0 / 3.0 * math.pi * cube(p.radius)
+        st = self.stresses()
+        h = self.height()
+        wx, wy = self.widths()
+        vol = h * wx * wy
+        if k == 0:
+            self._h0, self._v0 = h, vol
+        cn = compute_sphere_stresses(s).state.cn
+        rows["curve"].append(dict(reading=k, eps_target=eps_target, eps_a=(self._h0 - h) / self._h0,
+                                  eps_v=(self._v0 - vol) / self._v0, q=st["sigma_1"] - st["sigma_3"],
+                                  p=(st["sigma_1"] + 2.0 * st["sigma_3"]) / 3.0, **st, e=self.void_ratio(),
+                                  height=h, width_x=wx, width_y=wy, n_particles=p.n, mass=float(true_mass.sum()),
+                                  solid_volume=float(4.0 / 3.0 * math.pi * cube(p.radius).sum()),
+                                  mean_cn=float(cn.mean()), d_min=float(d.min()), dt=float(s.dt),
+                                  unbalanced=unbalanced_force_ratio(s), sim_time=s.time, **extra))
+        eps = rows["curve"][-1]["eps_a"]
+        rows["gradation"] += [dict(reading=k, eps_a=eps, size=r["size"], passing_mass=r["passing_mass"],
+                                   passing_count=r["passing_count"])
+                              for r in gradation_rows(k, 0.0, d, true_mass, self._sieves)]
+
+    def _vtk(self, k):
+        from rockfill.dem.io.vtk import VtkSeriesWriter, plane_surface
+
+        if self._vtk_writer is None:
+            self._vtk_writer = VtkSeriesWriter(Path(self.config.output.directory) / "vtk", "triaxial", resume=True)
+        s = self.scene
+        p = s.particles
+        w = s.wall_arrays
+        size = 1.2 * max(self.height(), *self.widths())
+        walls = []
+        for j in range(len(s.walls)):
+            centre = w.point[j].copy()
+            if j in SIDES:
+                centre[2] = w.point[BOTTOM, 2] + 0.5 * self.height()
+            walls.append(plane_surface(centre, w.axis[j], size if j in SIDES else 1.05 * max(self.widths())))
+        gen = self.processor.generations() if self.processor else np.zeros(p.n, np.int64)
+        self._vtk_writer.write(s.time, p.pos, p.radius, velocities=p.vel,
+                               fields=dict(generation=gen, strength=p.strength), walls=walls)
+
+    # ------------------------------------------------------------------ run
+    def run(self, *, checkpoint=None, resume: bool = False, progress=None, max_readings: int | None = None,
+            deposit_cache=None) -> TriaxialResult:
+        """Run the test.
+
+        Parameters
+        ----------
+        checkpoint : str or Path, optional
+            Folder for ``scene.npz`` + ``state.json``, written after every reading.
+        resume : bool
+            Continue from the checkpoint in ``checkpoint`` (same config; ``loading.final_strain``
+            and ``output`` may differ: a run carried on further is the uninterrupted one).
+        progress : callable, optional
+            ``progress(row_dict)`` after every reading.
+        max_readings : int, optional
+            Stop after that many readings of the shear (tests, interrupted runs).
+        deposit_cache : str or Path, optional
+            Folder of deposited samples (:meth:`build`).
+        """
+        c = self.config
+        self._vtk_writer = None
+        ck = None if checkpoint is None else Path(checkpoint)
+        strains = c.strains()
+        rows = dict(curve=[], gradation=[])
+        phases = ("steps_shear", "wall_shear", "steps_hold", "wall_hold", "steps_breakage", "wall_breakage")
+        start = 0
+        if resume:
+            if ck is None or not (ck / "state.json").exists():
+                raise InputError("no checkpoint to resume from", source=str(ck), field="checkpoint")
+            meta = json.loads((ck / "state.json").read_text())
+            changed = config_changes(meta["config"], c, ignore=("output", "loading.final_strain"))
+            if changed:
+                raise InputError(f"checkpoint was written by another config (differs in {', '.join(changed)})",
+                                 source=str(ck / "state.json"), field=changed[0])
+            self.scene = load_checkpoint(ck / "scene.npz")
+            s = self.scene
+            lc = c.loading
+            for k in SIDES:
+                s.walls[k].servo = Servo(lc.confining_stress, 1.0, c.wall_speed(), lc.servo_gain)
+            self.update_areas()
+            self._recorder = s.add_recorder(self.update_areas, lc.area_every)
+            self._h0, self._v0 = meta["h0"], meta["v0"]
+            self._sieves = np.array(meta["sieves"])
+            self._d0 = np.array(meta["initial_diameters"])
+            rows = meta["rows"]
+            start = meta["next_reading"]
+            self.processor = None
+            if c.breakage.enabled:
+                self.processor = self._new_processor(1.0)
+                self.processor.load_state_dict(meta["processor"])
+                self.processor.settings = BreakageSettings(**meta["settings"])
+            s.dt = meta["dt"]
+        else:
+            self.build(cache=deposit_cache)
+            d0 = 2.0 * self.scene.particles.radius
+            d50 = float(np.median(d0))
+            self.processor = self._new_processor(d50) if c.breakage.enabled else None
+            dl = comminution_limit(d50, c.breakage.d_limit_factor)
+            self._sieves = np.geomspace(dl * 0.9, d0.max() * 1.0001, 40)
+            ph = dict.fromkeys(phases, 0)
+            n0, tw = self.scene.step_count, _time.perf_counter()
+            settled, broken, waves = self._hold((TOP,) + SIDES, ph)
+            if c.loading.frictionless_consolidation:
+                self._restore_friction()
+                settled, more, w2 = self._hold((TOP,) + SIDES, ph)
+                broken, waves = broken + more, waves + w2
+            # the shear starts from here: the top is driven by its speed from now on
+            self.scene.walls[TOP].servo = None
+            self.scene.set_wall_velocity(TOP, (0.0, 0.0, 0.0))
+            self._d0 = 2.0 * self.scene.particles.radius.copy()
+            total = self.processor.total_broken if self.processor else 0
+            self._measure(0, 0.0, rows, dict(q_moving=0.0, q_after_breakage=np.nan, broken=broken, broken_total=total, waves=waves, settled=settled,
+                                             steps=self.scene.step_count - n0, wall_time=_time.perf_counter() - tw,
+                                             **ph))
+            if ck is not None:
+                self._save(ck, 1, rows)
+        for k in range(max(start, 1), strains.size + 1):
+            if max_readings is not None and k - max(start, 1) >= max_readings:
+                break
+            eps = float(strains[k - 1])
+            ph = dict.fromkeys(phases, 0)
+            n0, tw = self.scene.step_count, _time.perf_counter()
+            ph["steps_shear"] = self._move_platen(self._h0 * (1.0 - eps))
+            ph["wall_shear"] = _time.perf_counter() - tw
+            # the deviator while the platen moved, before the hold lets it relax
+            st = self.stresses()
+            q_moving = st["sigma_1"] - st["sigma_3"]
+            w0, k0 = _time.perf_counter(), self.scene.step_count
+            settled = self._settle(SIDES)
+            ph["steps_hold"] += self.scene.step_count - k0
+            ph["wall_hold"] += _time.perf_counter() - w0
+            # the reading is the balanced sample that carries the load at ε_a; what that load breaks is
+            # broken after it, the platen standing still (Fig. V.8: loading paused), and the next
+            # increment loads the broken sample again. A reading after the breakage would catch the
+            # deviator at the bottom of its drop, the platen not following the sample that gives way.
+            self._measure(k, eps, rows, dict(q_moving=q_moving, q_after_breakage=np.nan, broken=0,
+                                             broken_total=0, waves=0, settled=settled))
+            row = rows["curve"][-1]
+            broken = waves = 0
+            if self.processor is not None:
+                _, broken, waves = self._hold(SIDES, ph)
+                st = self.stresses()
+                row["q_after_breakage"] = st["sigma_1"] - st["sigma_3"]
+            row.update(broken=broken, waves=waves, broken_total=self.processor.total_broken if self.processor else 0,
+                       steps=self.scene.step_count - n0, wall_time=_time.perf_counter() - tw, **ph)
+            if c.output.vtk_every and k % c.output.vtk_every == 0:
+                self._vtk(k)
+            if ck is not None:
+                self._save(ck, k + 1, rows)
+            if progress is not None:
+                progress(rows["curve"][-1])
+        return self._result(rows)
+
+    def _save(self, ck: Path, next_reading, rows):
+        from rockfill.atomic import atomic_write_text
+        from rockfill.report.output import to_jsonable
+
+        ck.mkdir(parents=True, exist_ok=True)
+        # the areas a resumed run starts from (update_areas at its start): the same in both runs
+        self.update_areas()
+        save_checkpoint(self.scene, ck / "scene.npz")
+        meta = dict(config=json.loads(self.config.model_dump_json()), next_reading=next_reading, h0=self._h0,
+                    v0=self._v0, sieves=self._sieves.tolist(), initial_diameters=self._d0.tolist(), rows=rows,
+                    dt=self.scene.dt, processor=None if self.processor is None else self.processor.state_dict(),
+                    settings=None if self.processor is None else self.processor.settings.__dict__)
+        atomic_write_text(ck / "state.json", json.dumps(to_jsonable(meta)))
+
+    def _result(self, rows) -> TriaxialResult:
+        curve = pd.DataFrame(rows["curve"])
+        # the record starts at the shear: reading 0 is the consolidated sample
+        return TriaxialResult(_record(self.config, curve, float(self._d0.max())), curve,
+                              pd.DataFrame(rows["gradation"]), np.asarray(self._d0, float),
+                              2.0 * self.scene.particles.radius.copy(), self.config,
+                              list(self.processor.events) if self.processor else [])
+
+
+def run_triaxial(config: TriaxialConfig, **kwargs) -> TriaxialResult:
+    """``TriaxialTest(config).run(**kwargs)``."""
+    return TriaxialTest(config).run(**kwargs)
+
+
+def read_triaxial_result(directory) -> TriaxialResult:
+    """A :class:`TriaxialResult` from the folder :meth:`TriaxialResult.write` filled (events not read back)."""
+    d = Path(directory)
+    need = [d / n for n in ("curve.csv", "gradation.csv", "diameters.csv", "initial_diameters.csv", "summary.json")]
+    for f in need:
+        if not f.exists():
+            raise InputError("not a finished triaxial run", source=str(d), field=f.name, value="missing")
+    cfg = TriaxialConfig.model_validate(json.loads((d / "summary.json").read_text())["config"])
+    curve = pd.read_csv(need[0], comment="#")
+    d0 = pd.read_csv(need[3])["diameter"].to_numpy()
+    return TriaxialResult(_record(cfg, curve, float(d0.max())), curve, pd.read_csv(need[1], comment="#"), d0,
+                          pd.read_csv(need[2])["diameter"].to_numpy(), cfg)

@@ -1,0 +1,190 @@
+"""The virtual drained triaxial test with breakage (SPEC C7): boundary, record, breakage, resume, config."""
+
+import math
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from rockfill.breakage.processor import BreakageProcessor
+from rockfill.breakage.strength import WeibullStrength
+from rockfill.config import load_config, with_overrides
+from rockfill.dem import HertzMindlinLaw, Material, Scene, Servo, plane
+from rockfill.errors import InputError
+from rockfill.experiments.packing import place_in_box
+from rockfill.experiments.triaxial import TriaxialTest, read_triaxial_result
+from rockfill.experiments.triaxial_config import TriaxialConfig
+from rockfill.lab.triaxial import triaxial_indexes
+
+CONFIGS = __import__("pathlib").Path(__file__).parents[2] / "rockfill" / "data" / "configs"
+
+#: 150 balls of d_n = 10 mm (a box four balls wide), a fast fall, a fast platen, 1 % increments
+SMALL = {"sample.n_balls": 150, "loading.deposit_gravity": 200.0, "loading.inertial_number": 1e-3,
+         "loading.strain_increment": 0.01, "loading.final_strain": 0.03, "breakage.enabled": False,
+         "breakage.quiet_time": 2e-4, "breakage.expansion_time": 2.19e-5}
+
+
+def _small(**more):
+    return with_overrides(TriaxialConfig(), {**SMALL, **more})
+
+
+@pytest.fixture(scope="module")
+def deposit(tmp_path_factory):
+    return tmp_path_factory.mktemp("triaxial_deposit")
+
+
+@pytest.fixture(scope="module")
+def rigid(deposit):
+    cfg = _small()
+    return cfg, TriaxialTest(cfg).run(deposit_cache=deposit)
+
+
+#: crushable at 1 MPa, q_s = 10 MPa at 10 mm (Table V.2's 4.3 MPa breaks a third of the balls in the
+#: consolidation already): nothing breaks at σ_3, a few dozen balls under the first 1 % of shear
+CRUSH = {"breakage.enabled": True, "breakage.q_s": 10e6, "loading.confining_stress": 1e6,
+         "loading.final_strain": 0.02}
+
+
+@pytest.fixture(scope="module")
+def crushed(deposit, tmp_path_factory):
+    ck = tmp_path_factory.mktemp("triaxial_ck")
+    cfg = _small(**CRUSH)
+    return cfg, TriaxialTest(cfg).run(deposit_cache=deposit, checkpoint=ck), ck
+
+
+def test_place_in_box_keeps_spheres_apart_and_inside():
+    r = np.full(60, 1e-3)
+    pos = place_in_box(r, 10e-3, 20e-3, np.random.default_rng(0), grow=2e-3)
+    assert np.all(np.abs(pos[:, :2]) <= 5e-3 - 1e-3 + 1e-15) and np.all(pos[:, 2] >= 1e-3)
+    dist = np.linalg.norm(pos[:, None] - pos[None], axis=-1) + np.eye(60)
+    assert dist.min() >= 2e-3 - 1e-12
+
+
+def test_the_processor_pauses_the_loading_walls_only():
+    s = Scene([Material(1e9, 0.25, 2500.0, 0.3)], HertzMindlinLaw())
+    s.add_spheres(np.zeros((1, 3)), np.array([1e-3]))
+    s.add_wall(plane((0, 0, -2e-3), (0, 0, 1), servo=Servo(1e5, 1e-4)))
+    s.add_wall(plane((-2e-3, 0, 0), (1, 0, 0), servo=Servo(1e5, 1e-4)))
+    law = WeibullStrength(5e6, 2e-3, 3.24)
+    pr = BreakageProcessor(s, law, loading_walls=(0,))
+    side = s.walls[1].servo
+    pr._pause_loading()
+    assert s.walls[0].servo is None and s.walls[1].servo is side
+    pr._resume_loading()
+    assert s.walls[0].servo is not None and s.walls[1].servo is side
+    everything = BreakageProcessor(s, law)
+    everything._pause_loading()
+    assert s.walls[0].servo is None and s.walls[1].servo is None
+    everything._resume_loading()
+    with pytest.raises(InputError, match="loading_walls.*0 ... 1"):
+        BreakageProcessor(s, law, loading_walls=(2,))
+
+
+def test_consolidation_is_isotropic_and_the_shear_holds_sigma_3(rigid):
+    cfg, res = rigid
+    c = res.curve
+    s3 = cfg.loading.confining_stress
+    tol = cfg.loading.stress_tolerance
+    first = c.iloc[0]
+    # isotropic: the top and both pairs of side walls at σ_3
+    for k in ("sigma_1", "sigma_x", "sigma_y"):
+        assert abs(first[k] - s3) < tol * s3
+    # every reading of the shear: each side at σ_3, the platen exactly at its strain
+    assert np.all(np.abs(c["sigma_x"] - s3) < tol * s3) and np.all(np.abs(c["sigma_y"] - s3) < tol * s3)
+    assert np.allclose(c["eps_a"], [0.0, 0.01, 0.02, 0.03], atol=1e-12, rtol=0)
+    assert c["settled"].all()
+    # a deviator builds up: the sample resists the platen
+    assert c["q"].iloc[1] > 0.2 * s3 and c["q"].iloc[-1] > 0.4 * s3
+    # rigid particles: nothing breaks, nothing is lost
+    assert (c["n_particles"] == 150).all() and np.ptp(c["solid_volume"]) == 0.0
+    assert res.relative_breakage() == 0.0
+
+
+def test_volumetric_strain_is_the_box_and_agrees_with_the_void_ratio(rigid):
+    _, res = rigid
+    c = res.curve
+    vol = c["height"] * c["width_x"] * c["width_y"]
+    assert np.allclose(c["eps_v"], 1 - vol / vol.iloc[0], rtol=0, atol=1e-14)
+    # V = V_s (1 + e): the spheres cut by the walls (overlaps of a few µm) aside
+    assert np.allclose(1 - (1 + c["e"]) / (1 + c["e"].iloc[0]), c["eps_v"], rtol=0, atol=2e-4)
+
+
+def test_the_record_goes_through_the_lab_analysis(rigid):
+    cfg, res = rigid
+    rec = res.record
+    assert rec.origin == "simulation" and rec.confining_stress == cfg.loading.confining_stress
+    assert rec.max_size == pytest.approx(res.initial_diameters.max())
+    ix = triaxial_indexes(rec)
+    c = res.curve
+    # E_1 at 1 % axial strain: a reading of the record, the lab's formula
+    assert ix.secant_modulus == pytest.approx(c["q"].iloc[1] / 0.01, rel=1e-9)
+    q_f = ix.failure_deviator
+    assert math.sin(ix.friction_angle) == pytest.approx(q_f / (q_f + 2 * rec.confining_stress), rel=1e-12)
+    assert res.summary()["failure_deviator"] == q_f
+
+
+def test_breakage_conserves_mass_and_the_sides_keep_sigma_3(crushed):
+    cfg, res, _ = crushed
+    c = res.curve
+    n0 = cfg.sample.n_balls
+    assert c["broken_total"].iloc[-1] > 0
+    # each breakage turns one sphere into two
+    assert res.diameters.size == n0 + c["broken_total"].iloc[-1]
+    # the solid volume of every reading and of the end is the consolidated sample's, to 1e-12
+    v0 = math.pi / 6 * (res.initial_diameters ** 3).sum()
+    assert np.allclose(c["solid_volume"], v0, rtol=1e-12, atol=0)
+    assert math.pi / 6 * (res.diameters ** 3).sum() == pytest.approx(v0, rel=1e-12)
+    # the confining walls were not paused while the processor ran
+    s3 = cfg.loading.confining_stress
+    assert np.all(np.abs(c["sigma_3"] - s3) < cfg.loading.stress_tolerance * s3)
+    assert res.relative_breakage() > 0.0
+    d_limit = 0.015 * np.median(res.initial_diameters)
+    assert res.diameters.min() >= d_limit
+    assert np.isfinite(c[["q", "eps_v", "e"]].to_numpy()).all()
+
+
+def test_a_resumed_run_is_the_uninterrupted_one(crushed, deposit, tmp_path):
+    cfg, full, ck_full = crushed
+    ck = tmp_path / "ck"
+    # stopped after the consolidation: the resumed part holds the breakage of the shear
+    first = TriaxialTest(cfg).run(deposit_cache=deposit, checkpoint=ck, max_readings=0)
+    assert len(first.curve) == 1 and full.curve["broken"].iloc[1:].sum() > 0
+    rest = TriaxialTest(cfg).run(checkpoint=ck, resume=True)
+    cols = [k for k in full.curve.columns if not k.startswith("wall") and k != "wall_time"]
+    pd.testing.assert_frame_equal(rest.curve[cols], full.curve[cols])
+    assert np.array_equal(rest.diameters, full.diameters)
+    # carried on further: only the final strain may change
+    longer = TriaxialTest(with_overrides(cfg, {"loading.final_strain": 0.03})).run(checkpoint=ck_full, resume=True)
+    assert len(longer.curve) == 4 and longer.curve["eps_a"].iloc[-1] == pytest.approx(0.03, abs=1e-12)
+    with pytest.raises(InputError, match="confining_stress"):
+        TriaxialTest(with_overrides(cfg, {"loading.confining_stress": 2e6})).run(checkpoint=ck, resume=True)
+
+
+def test_written_results_read_back(rigid, tmp_path):
+    _, res = rigid
+    files = res.write(tmp_path)
+    assert (tmp_path / "triaxial.png").exists() and len(files) >= 7
+    back = read_triaxial_result(tmp_path)
+    # the tables hold 6 significant digits
+    assert np.allclose(back.record.deviatoric_stress, res.record.deviatoric_stress, rtol=1e-5, atol=0)
+    assert back.config == res.config and np.allclose(back.diameters, res.diameters, rtol=1e-5, atol=0)
+    assert back.indexes().failure_deviator == pytest.approx(res.indexes().failure_deviator, rel=1e-5)
+    with pytest.raises(InputError, match="not a finished triaxial run"):
+        read_triaxial_result(tmp_path / "nothing")
+
+
+def test_config_errors_name_the_field(tmp_path):
+    cfg = load_config(TriaxialConfig, CONFIGS / "triaxial.toml")
+    assert cfg.sample == TriaxialConfig().sample and cfg.loading == TriaxialConfig().loading
+    bad = tmp_path / "bad.toml"
+    bad.write_text("[loading]\nconfining_stres = 3e5\n")
+    with pytest.raises(InputError, match="loading.confining_stres"):
+        load_config(TriaxialConfig, bad)
+    bad.write_text("[loading]\nfinal_strain = 0.001\nstrain_increment = 0.01\n")
+    with pytest.raises(InputError, match="final_strain must be >= strain_increment"):
+        load_config(TriaxialConfig, bad)
+    bad.write_text("[sample]\nnominal_diameter = 7e-3\n")
+    with pytest.raises(InputError, match="Table V.2"):
+        load_config(TriaxialConfig, bad)
+    with pytest.raises(InputError, match="sample.n_balls"):
+        TriaxialTest(with_overrides(TriaxialConfig(), {"sample.n_balls": 10})).run()

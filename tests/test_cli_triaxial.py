@@ -1,0 +1,67 @@
+"""``rockfill triaxial``: a small run writes its files, a study of two sizes (rigid particles) goes through
+the lab's triaxial analysis and reads its tests back, and bad input gets one line."""
+
+import json
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from rockfill.cli.__main__ import main
+
+#: 150 balls, a fast fall and platen, 1 % increments to 2 %, rigid particles
+SMALL = ["--set", "sample.n_balls=150", "--set", "loading.deposit_gravity=200", "--set",
+         "loading.inertial_number=1e-3", "--set", "loading.strain_increment=0.01", "--set",
+         "loading.final_strain=0.02", "--set", "breakage.enabled=false"]
+
+
+@pytest.fixture(autouse=True)
+def _agg(monkeypatch):
+    monkeypatch.setenv("MPLBACKEND", "Agg")
+
+
+def test_run_writes_its_files(tmp_path, capsys):
+    out = tmp_path / "out"
+    assert main(["triaxial", "run", "--out", str(out), "--quiet", "--set", "output.vtk_every=1", *SMALL]) == 0
+    said = capsys.readouterr().out
+    assert "σ_3 = 300 kPa" in said and "φ_f" in said and "E_1" in said
+    for f in ("curve.csv", "gradation.csv", "diameters.csv", "events.csv", "summary.json", "triaxial.png",
+              "checkpoint/state.json"):
+        assert (out / f).exists(), f
+    s = json.loads((out / "summary.json").read_text())["summary"]
+    c = pd.read_csv(out / "curve.csv")
+    assert len(c) == 3 and s["failure_deviator"] == pytest.approx(c["q"].max(), rel=1e-5)
+    assert len(list((out / "vtk").glob("*.vtu"))) >= 2
+
+
+def test_study_of_two_sizes_through_the_lab_analysis(tmp_path, capsys):
+    out = tmp_path / "study"
+    args = ["triaxial", "study", "--sizes", "5,10", "--confining", "300", "--no-crushable", "--scheduler", "serial",
+            "--out", str(out), "--quiet", *SMALL]
+    assert main(args) == 0
+    ix = pd.read_csv(out / "triaxial_indexes.csv")
+    assert sorted(ix["nominal_diameter [mm]"]) == [5, 10]
+    tr = pd.read_csv(out / "triaxial_size_trends.csv")
+    phi = tr[tr["index"] == "friction_angle"].iloc[0]
+    # the lab's size line through the two tests' φ_f
+    d, f = ix["nominal_diameter [mm]"].to_numpy(), ix["friction_angle [deg]"].to_numpy()
+    assert phi["slope [deg/mm]"] == pytest.approx((f[1] - f[0]) / (d[1] - d[0]), rel=1e-4)
+    for name in ("fig_size_effect.png", "fig_curves_s3_300kPa.png", "triaxial_study.html"):
+        assert (out / name).exists(), name
+    # run again: both tests read back from their folders, the same table
+    assert main(args) == 0
+    pd.testing.assert_frame_equal(pd.read_csv(out / "triaxial_indexes.csv"), ix)
+    assert np.all(pd.read_csv(out / "triaxial_runs.csv")["how"] == "reused")
+
+
+@pytest.mark.parametrize("args, said", [
+    (["triaxial", "run", "--set", "loading.confining_stres=3e5"], "loading.confining_stres"),
+    (["triaxial", "run", "--set", "sample.nominal_diameter=7e-3"], "Table V.2"),
+    (["triaxial", "study", "--confining", "300,abc"], "--confining"),
+    (["triaxial", "study", "--sizes", "-5"], "--sizes"),
+    (["triaxial", "study", "--no-crushable", "--no-rigid"], "nothing to run"),
+])
+def test_bad_input_gets_one_line(args, said, capsys):
+    assert main(args) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.count("\n") == 0 and said in err
