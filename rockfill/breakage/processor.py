@@ -286,7 +286,8 @@ class BreakageProcessor:
         self.total_broken = 0
         self.events: list[dict] = []
         self._paused = None
-        self.loading_walls = None if loading_walls is None else tuple(int(k) for k in loading_walls)
+        # each wall once: pausing one twice would save its paused state and lose its servo
+        self.loading_walls = None if loading_walls is None else tuple(dict.fromkeys(int(k) for k in loading_walls))
         if self.loading_walls is not None:
             bad = [k for k in self.loading_walls if not 0 <= k < len(scene.walls)]
             if bad:
@@ -465,8 +466,8 @@ class BreakageProcessor:
     def process(self, *, on_wave=None) -> ProcessorReport:
         """Detect breakage; if any, run the scene through Fig. V.8 until quasi-static.
 
-        Loading (servo walls) is paused from the first breakage until the scene is
-        quasi-static again, then restored. ``on_wave(processor, n_broken)`` is called after
+        Loading (the loading walls: every wall unless ``loading_walls`` was given) is paused from
+        the first breakage until the scene is quasi-static again, then restored. ``on_wave(processor, n_broken)`` is called after
         every breakage wave (progress). Returns a :class:`ProcessorReport`.
         """
         s = self.scene

@@ -3,12 +3,13 @@
 * ``rockfill triaxial run [CONFIG.toml] [--out] [--resume] [--quick] [--deposit-cache] [--set section.field=value]``
   — one sample consolidated to σ_3 and sheared; the record, its lab indexes, the gradations;
 * ``rockfill triaxial study [--sizes 2.5,5,10] [--confining 300,600,1000,1500] [--no-crushable] [--no-rigid]
-  [--quick] [--workers N] [--scheduler ADDR] [--out]`` — the tests per size and σ_3, with and
-  without breakage, through the lab's triaxial analysis and its size-effect fits.
+  [--config CONFIG.toml] [--set section.field=value] [--quick] [--workers N] [--scheduler ADDR] [--out]``
+  — the tests per size and σ_3, with and without breakage, through the lab's triaxial analysis
+  and its size-effect fits.
 
 A bad config or option ends in one line naming the field (exit status 2). ``run`` writes
-``curve.csv``, ``gradation.csv``, ``diameters.csv``, ``events.csv``, ``summary.json`` and the
-figure; ``study`` one folder per test, the indexes table, the size trends, the figures and
+``curve.csv``, ``gradation.csv``, ``diameters.csv``, ``initial_diameters.csv``, ``events.csv``,
+``summary.json`` and the figure; ``study`` one folder per test, the indexes table, the size trends, the figures and
 ``triaxial_study.html``.
 """
 
@@ -131,10 +132,11 @@ def study(out: Annotated[Path, typer.Option("--out", "-o", help="Output folder (
     flags = tuple(f for f, on in ((True, crushable), (False, rigid)) if on)
     if not flags:
         raise InputError("nothing to run", field="--no-crushable --no-rigid", allowed="at least one of the two")
-    cfg = _load(config, set_, False)
+    # --quick, then --set on it (as `run`): a --set value is never undone by --quick
+    cfg = _load(config, set_, quick)
     res = run_triaxial_study(cfg, out_dir=out, sizes=_numbers(sizes, "--sizes", 1e-3),
                              confining=_numbers(confining, "--confining", 1e3),
-                             breakage=flags, quick=quick, scheduler=scheduler,
+                             breakage=flags, quick=False, scheduler=scheduler,
                              n_workers=workers, progress=not quiet)
     con = Console()
     print_table(res.indexes, title="virtual triaxial tests: the lab's indexes", console=con)

@@ -43,7 +43,7 @@ from rockfill.dem.resize import set_material
 from rockfill.errors import InputError
 # re-exported: the config, the result and its row builders were defined here before the split
 from rockfill.experiments.oedometer_config import (
-    BreakageConfig, LoadingConfig, MaterialConfig, OedometerConfig, OutputConfig, SampleConfig)
+    BreakageConfig, LoadingConfig, MaterialConfig, OedometerConfig, OutputConfig, SampleConfig, processor_settings)
 from rockfill.experiments.packing import place_in_cylinder
 from rockfill.experiments.oedometer_result import (
     OedometerResult, cn_rows, gradation_rows, read_result, stress_rows)
@@ -200,14 +200,7 @@ class OedometerTest:
     # ------------------------------------------------------------------ run
     def _new_processor(self, d50):
         b = self.config.breakage
-        st = BreakageSettings(criterion=b.criterion, m_s=b.m_s, m_t=b.resolved_m_t(),
-                              d_limit=comminution_limit(d50, b.d_limit_factor), expansion_steps=b.expansion_steps,
-                              initial_fraction=b.initial_fraction, dynamic_dt_factor=b.dynamic_dt_factor,
-                              critical_unbalanced=b.critical_unbalanced, max_dynamic_time=b.max_dynamic_time,
-                              quiet_time=b.quiet_time,
-                              detect_every=b.detect_every, expansion_every=b.expansion_every,
-                              expansion_time=b.expansion_time,
-                              density_scaling=b.density_scaling)
+        st = processor_settings(b, d50)
         dt_target = b.target_dt if b.density_scaling else None
         return BreakageProcessor(self.scene, self.config.strength_law(), st, rng=self.config.sample.seed + 7919,
                                  dt_target=dt_target)

@@ -20,7 +20,7 @@ from rockfill.config import ConfigModel
 from rockfill.errors import InputError
 
 __all__ = ["BreakageConfig", "LoadingConfig", "MaterialConfig", "OedometerConfig", "OutputConfig", "SampleConfig",
-           "reference_expansion_time", "table_v2_strength"]
+           "processor_settings", "reference_expansion_time", "table_v2_strength"]
 
 _ROWS = {round(k, 6): v for k, v in TABLE_V2.items()}
 
@@ -53,6 +53,25 @@ def reference_expansion_time(d_min: float, breakage: "BreakageConfig", material:
     reduced steps at the P-wave step of the smallest initial ball ``d_min`` [m]."""
     b, m = breakage, material
     return b.expansion_steps * b.dynamic_dt_factor * m.dt_safety * 0.5 * d_min * math.sqrt(m.density / m.young)
+
+
+def processor_settings(breakage: "BreakageConfig", d50: float, expansion_time: float | None = None):
+    """The breakage processor's settings (:class:`~rockfill.breakage.processor.BreakageSettings`) of a
+    breakage section, for a sample of median size ``d50`` [m] (``d_limit = d_limit_factor · d50``).
+
+    ``expansion_time`` [s]: used where the section gives none.
+    """
+    from rockfill.breakage.processor import BreakageSettings
+    from rockfill.breakage.replacement import comminution_limit
+
+    b = breakage
+    return BreakageSettings(criterion=b.criterion, m_s=b.m_s, m_t=b.resolved_m_t(),
+                            d_limit=comminution_limit(d50, b.d_limit_factor), expansion_steps=b.expansion_steps,
+                            initial_fraction=b.initial_fraction, dynamic_dt_factor=b.dynamic_dt_factor,
+                            critical_unbalanced=b.critical_unbalanced, max_dynamic_time=b.max_dynamic_time,
+                            quiet_time=b.quiet_time, detect_every=b.detect_every, expansion_every=b.expansion_every,
+                            expansion_time=b.expansion_time if b.expansion_time is not None else expansion_time,
+                            density_scaling=b.density_scaling)
 
 
 class SampleConfig(ConfigModel):

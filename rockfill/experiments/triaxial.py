@@ -7,9 +7,9 @@ side walls and the top; the bottom stays), still frictionless by default
 (``loading.frictionless_consolidation``: the densest sample, as the lab compacts its
 specimens to D_r = 0.9), then with friction restored. Then the top platen
 shears it by axial strain increments while the four side walls hold σ_3: after each
-increment the platen stands still, the sample is balanced, the breakage processor of the
-oedometer (Fig. V.8, q_CN or any other criterion) breaks what has to break, and the test
-takes one reading once nothing breaks any more. Hertz–Mindlin with Table V.3, strengths
+increment the platen stands still, the sample is balanced and read, then the breakage processor
+of the oedometer (Fig. V.8, q_CN or any other criterion) breaks what that load breaks, the
+platen still and the sides holding σ_3, and the next increment loads the broken sample again. Hertz–Mindlin with Table V.3, strengths
 of Table V.2 with size hardening (Eqs. V.12, V.16), as in the oedometer.
 
 The boundary is the one of YADE's ``TriaxialTest`` (six servo-controlled rigid walls round a
@@ -49,6 +49,7 @@ from rockfill.dem.measure import void_ratio_box
 from rockfill.dem.portable import cube, dot3
 from rockfill.dem.resize import set_material
 from rockfill.errors import InputError
+from rockfill.experiments.oedometer_config import processor_settings
 from rockfill.experiments.oedometer_result import gradation_rows
 from rockfill.experiments.packing import place_in_box
 from rockfill.experiments.triaxial_config import TriaxialConfig
@@ -77,16 +78,23 @@ class TriaxialResult:
         ε_a, q = σ_1 − σ_3 [Pa] and ε_v (contraction positive) from the start of the shear, at
         σ_3 = ``loading.confining_stress`` (origin ``"simulation"``).
     curve : DataFrame
-        One row per reading (``reading`` 0 = end of consolidation): ``eps_a``, ``eps_v``, ``q``,
+        One row per reading (``reading`` 0 = end of consolidation): ``eps_target``, ``eps_a``,
+        ``eps_v``, ``q``,
         ``sigma_1``, ``sigma_3`` (mean of the side walls), ``sigma_x``, ``sigma_y``, ``p``,
-        ``q_moving`` (q as the platen stopped, before the balance), ``q_after_breakage`` (after the
-        breakage that reading's load caused, the platen still; NaN without breakage) [Pa],
+        ``q_moving`` (q as the platen stopped, before the balance), ``q_after_breakage`` (as the
+        breakage processor leaves the sample after the breakage that reading's load caused, the
+        platen still; NaN where nothing broke), ``sigma_3_after_breakage`` (the sides' mean
+        stress then) [Pa],
         ``e``, ``height``, ``width_x``, ``width_y`` [m], ``n_particles``, ``mass`` [kg],
         ``solid_volume`` [m³], ``mean_cn``, ``broken`` (at that reading), ``broken_total``,
         ``waves``, ``steps``, ``sim_time``, ``wall_time`` [s], ``dt`` [s], ``d_min`` [m],
-        ``unbalanced``, ``settled`` (False where the hold ran out of ``loading.max_hold_time``).
+        ``unbalanced``, ``settled`` (False where a balance ran out of ``loading.max_hold_time``,
+        before the reading or after its breakage), and the steps and wall times [s] by phase:
+        ``steps_shear``/``wall_shear`` (the platen moving), ``steps_hold``/``wall_hold``
+        (balancing), ``steps_breakage``/``wall_breakage`` (the breakage processor).
     gradation : DataFrame
-        ``reading, eps_a, size, passing_mass, passing_count`` [%]: the sample of each reading.
+        ``reading, eps_a, size, passing_mass, passing_count`` [%]: the sample of each reading
+        (before the breakage its load causes).
     initial_diameters, diameters : ndarray
         Sphere diameters [m] at the start of the shear and at the end (after the breakage of
         the last reading).
@@ -141,7 +149,8 @@ class TriaxialResult:
         return self.indexes().plot(axes=axes)
 
     def write(self, directory) -> list[Path]:
-        """``curve.csv``, ``gradation.csv``, ``diameters.csv``, ``events.csv``, ``summary.json``, the figure."""
+        """``curve.csv``, ``gradation.csv``, ``diameters.csv``, ``initial_diameters.csv``, ``events.csv``,
+        ``summary.json`` and the figure ``triaxial.png``/``.svg``."""
         import matplotlib
 
         matplotlib.use("Agg")
@@ -168,10 +177,11 @@ class TriaxialResult:
         return out
 
 
-def _record(config: TriaxialConfig, curve: pd.DataFrame, d_max: float) -> TriaxialRecord:
+def _record(config: TriaxialConfig, curve: pd.DataFrame) -> TriaxialRecord:
+    """The shear's record; ``max_size`` is the grading's d_M (the lab's d_M is its gradation's too)."""
     c = curve
     return TriaxialRecord(config.name, c["eps_a"].to_numpy(), c["q"].to_numpy(), c["eps_v"].to_numpy(),
-                          config.loading.confining_stress, max_size=d_max, origin="simulation",
+                          config.loading.confining_stress, max_size=config.sample.grading()[1], origin="simulation",
                           meta=dict(nominal_diameter=config.sample.nominal_diameter,
                                     criterion=config.breakage.criterion if config.breakage.enabled else "none"))
 
@@ -225,13 +235,20 @@ class TriaxialTest:
         upper = (pt[X_HIGH, 0], pt[Y_HIGH, 1], pt[TOP, 2])
         return void_ratio_box(p.pos, p.radius, lower, upper)
 
-    def update_areas(self, scene=None) -> None:
-        """Set each servo's loaded area to the present face of the box (a recorder of the scene)."""
-        s = self.scene
+    def face_areas(self) -> dict:
+        """The present area [m²] of each moving wall's face of the box."""
         wx, wy = self.widths()
         h = self.height()
-        areas = {X_LOW: h * wy, X_HIGH: h * wy, Y_LOW: h * wx, Y_HIGH: h * wx, TOP: wx * wy}
-        for k, a in areas.items():
+        return {X_LOW: h * wy, X_HIGH: h * wy, Y_LOW: h * wx, Y_HIGH: h * wx, TOP: wx * wy}
+
+    def update_areas(self, scene=None) -> None:
+        """Set each servo's loaded area to the present face of the box.
+
+        ``scene``: unused, the signature of a scene recorder (it runs every ``loading.area_every``
+        steps); the areas are then up to that many steps old.
+        """
+        s = self.scene
+        for k, a in self.face_areas().items():
             if k < len(s.walls) and s.walls[k].servo is not None:
                 s.walls[k].servo.area = a
 
@@ -324,9 +341,10 @@ class TriaxialTest:
     def _balanced(self, walls) -> bool:
         lc = self.config.loading
         target = lc.confining_stress
-        ok = all(abs(self._push(k) / self.scene.walls[k].servo.area - target) < lc.stress_tolerance * target
-                 for k in walls)
-        return ok and self._push(TOP) > 0 and unbalanced_force_ratio(self.scene) < lc.unbalanced_tolerance
+        area = self.face_areas()
+        ok = all(abs(self._push(k) / area[k] - target) < lc.stress_tolerance * target for k in walls)
+        # the top need not touch during the shear: a sample that broke may stand clear of the still platen
+        return ok and unbalanced_force_ratio(self.scene) < lc.unbalanced_tolerance
 
     def _settle(self, walls) -> bool:
         """Run until each servo wall of ``walls`` holds σ_3 and the pack is balanced; False on time-out."""
@@ -379,20 +397,14 @@ class TriaxialTest:
 
     def _new_processor(self, d50):
         b = self.config.breakage
-        st = BreakageSettings(criterion=b.criterion, m_s=b.m_s, m_t=b.resolved_m_t(),
-                              d_limit=comminution_limit(d50, b.d_limit_factor), expansion_steps=b.expansion_steps,
-                              initial_fraction=b.initial_fraction, dynamic_dt_factor=b.dynamic_dt_factor,
-                              critical_unbalanced=b.critical_unbalanced, max_dynamic_time=b.max_dynamic_time,
-                              quiet_time=b.quiet_time, detect_every=b.detect_every,
-                              expansion_every=b.expansion_every, expansion_time=b.expansion_time,
-                              density_scaling=b.density_scaling)
+        # without an expansion_time of its own the expansion lasts the rule of the shipped
+        # oedometer configs (TriaxialConfig.reference_expansion_time), whatever d_n
+        st = processor_settings(b, d50, self.config.reference_expansion_time())
         return BreakageProcessor(self.scene, self.config.strength_law(), st, rng=self.config.sample.seed + 7919,
                                  dt_target=b.target_dt if b.density_scaling else None, loading_walls=(TOP,))
 
     # ------------------------------------------------------------------ readings
     def _measure(self, k, eps_target, rows, extra):
-        # the servos' areas of this moment, so that a run resumed here starts from the same ones
-        self.update_areas()
         s = self.scene
         p = s.particles
         c = self.config
@@ -421,7 +433,11 @@ class TriaxialTest:
         from rockfill.dem.io.vtk import VtkSeriesWriter, plane_surface
 
         if self._vtk_writer is None:
-            self._vtk_writer = VtkSeriesWriter(Path(self.config.output.directory) / "vtk", "triaxial", resume=True)
+            self._vtk_writer = VtkSeriesWriter(Path(self.config.output.directory) / "vtk", "triaxial",
+                                               resume=self._resumed)
+            if self._resumed:
+                # frames written after the checkpoint by the run that was killed are written again
+                self._vtk_writer.truncate_after(self.scene.time)
         s = self.scene
         p = s.particles
         w = s.wall_arrays
@@ -457,31 +473,39 @@ class TriaxialTest:
         """
         c = self.config
         self._vtk_writer = None
+        self._resumed = resume
         ck = None if checkpoint is None else Path(checkpoint)
         strains = c.strains()
         rows = dict(curve=[], gradation=[])
         phases = ("steps_shear", "wall_shear", "steps_hold", "wall_hold", "steps_breakage", "wall_breakage")
         start = 0
         if resume:
-            if ck is None or not (ck / "state.json").exists():
-                raise InputError("no checkpoint to resume from", source=str(ck), field="checkpoint")
+            if ck is None:
+                raise InputError("resume needs a checkpoint folder", source=c.name, field="output.checkpoint",
+                                 value=c.output.checkpoint, allowed="true (or a checkpoint= folder)")
+            if not (ck / "state.json").exists():
+                raise InputError("no checkpoint to resume from", source=str(ck), field="checkpoint",
+                                 value="state.json missing")
             meta = json.loads((ck / "state.json").read_text())
             changed = config_changes(meta["config"], c, ignore=("output", "loading.final_strain"))
             if changed:
                 raise InputError(f"checkpoint was written by another config (differs in {', '.join(changed)})",
                                  source=str(ck / "state.json"), field=changed[0])
+            # the servos come back with their areas of the moment (the checkpoint keeps them): the
+            # recorder goes on updating them on the same steps as in the uninterrupted run
             self.scene = load_checkpoint(ck / "scene.npz")
             s = self.scene
-            lc = c.loading
-            for k in SIDES:
-                s.walls[k].servo = Servo(lc.confining_stress, 1.0, c.wall_speed(), lc.servo_gain)
-            self.update_areas()
-            self._recorder = s.add_recorder(self.update_areas, lc.area_every)
+            self._recorder = s.add_recorder(self.update_areas, c.loading.area_every)
             self._h0, self._v0 = meta["h0"], meta["v0"]
             self._sieves = np.array(meta["sieves"])
             self._d0 = np.array(meta["initial_diameters"])
             rows = meta["rows"]
             start = meta["next_reading"]
+            if start > strains.size + 1:
+                last = rows["curve"][-1]["eps_target"]
+                raise InputError("the checkpoint is past the final strain", source=str(ck / "state.json"),
+                                 field="loading.final_strain", value=c.loading.final_strain,
+                                 allowed=f">= {last:g} (its last reading)")
             self.processor = None
             if c.breakage.enabled:
                 self.processor = self._new_processor(1.0)
@@ -507,11 +531,14 @@ class TriaxialTest:
             self.scene.set_wall_velocity(TOP, (0.0, 0.0, 0.0))
             self._d0 = 2.0 * self.scene.particles.radius.copy()
             total = self.processor.total_broken if self.processor else 0
-            self._measure(0, 0.0, rows, dict(q_moving=0.0, q_after_breakage=np.nan, broken=broken, broken_total=total, waves=waves, settled=settled,
+            self._measure(0, 0.0, rows, dict(q_moving=0.0, q_after_breakage=np.nan, sigma_3_after_breakage=np.nan,
+                                             broken=broken, broken_total=total, waves=waves, settled=settled,
                                              steps=self.scene.step_count - n0, wall_time=_time.perf_counter() - tw,
                                              **ph))
             if ck is not None:
                 self._save(ck, 1, rows)
+            if progress is not None:
+                progress(rows["curve"][-1])
         for k in range(max(start, 1), strains.size + 1):
             if max_readings is not None and k - max(start, 1) >= max_readings:
                 break
@@ -531,14 +558,26 @@ class TriaxialTest:
             # broken after it, the platen standing still (Fig. V.8: loading paused), and the next
             # increment loads the broken sample again. A reading after the breakage would catch the
             # deviator at the bottom of its drop, the platen not following the sample that gives way.
-            self._measure(k, eps, rows, dict(q_moving=q_moving, q_after_breakage=np.nan, broken=0,
-                                             broken_total=0, waves=0, settled=settled))
+            self._measure(k, eps, rows, dict(q_moving=q_moving, q_after_breakage=np.nan,
+                                             sigma_3_after_breakage=np.nan, broken=0, broken_total=0, waves=0,
+                                             settled=settled))
             row = rows["curve"][-1]
             broken = waves = 0
             if self.processor is not None:
-                _, broken, waves = self._hold(SIDES, ph)
-                st = self.stresses()
-                row["q_after_breakage"] = st["sigma_1"] - st["sigma_3"]
+                # the sample was just balanced: look for breakage first, balance again only after one
+                # (a crushable sample that breaks nothing runs exactly as a rigid one)
+                rep = self.processor.process()
+                ph["steps_breakage"] += rep.steps
+                ph["wall_breakage"] += rep.wall_expansion + rep.wall_dynamic + rep.wall_critical
+                broken, waves = rep.broken, rep.waves
+                if rep.broken:
+                    # as the processor leaves it (quasi-static, before balancing again)
+                    st = self.stresses()
+                    row["q_after_breakage"] = st["sigma_1"] - st["sigma_3"]
+                    row["sigma_3_after_breakage"] = st["sigma_3"]
+                    again, more, w2 = self._hold(SIDES, ph)
+                    broken, waves = broken + more, waves + w2
+                    row["settled"] = bool(settled and again)
             row.update(broken=broken, waves=waves, broken_total=self.processor.total_broken if self.processor else 0,
                        steps=self.scene.step_count - n0, wall_time=_time.perf_counter() - tw, **ph)
             if c.output.vtk_every and k % c.output.vtk_every == 0:
@@ -554,8 +593,6 @@ class TriaxialTest:
         from rockfill.report.output import to_jsonable
 
         ck.mkdir(parents=True, exist_ok=True)
-        # the areas a resumed run starts from (update_areas at its start): the same in both runs
-        self.update_areas()
         save_checkpoint(self.scene, ck / "scene.npz")
         meta = dict(config=json.loads(self.config.model_dump_json()), next_reading=next_reading, h0=self._h0,
                     v0=self._v0, sieves=self._sieves.tolist(), initial_diameters=self._d0.tolist(), rows=rows,
@@ -566,7 +603,7 @@ class TriaxialTest:
     def _result(self, rows) -> TriaxialResult:
         curve = pd.DataFrame(rows["curve"])
         # the record starts at the shear: reading 0 is the consolidated sample
-        return TriaxialResult(_record(self.config, curve, float(self._d0.max())), curve,
+        return TriaxialResult(_record(self.config, curve), curve,
                               pd.DataFrame(rows["gradation"]), np.asarray(self._d0, float),
                               2.0 * self.scene.particles.radius.copy(), self.config,
                               list(self.processor.events) if self.processor else [])
@@ -587,5 +624,5 @@ def read_triaxial_result(directory) -> TriaxialResult:
     cfg = TriaxialConfig.model_validate(json.loads((d / "summary.json").read_text())["config"])
     curve = pd.read_csv(need[0], comment="#")
     d0 = pd.read_csv(need[3])["diameter"].to_numpy()
-    return TriaxialResult(_record(cfg, curve, float(d0.max())), curve, pd.read_csv(need[1], comment="#"), d0,
+    return TriaxialResult(_record(cfg, curve), curve, pd.read_csv(need[1], comment="#"), d0,
                           pd.read_csv(need[2])["diameter"].to_numpy(), cfg)

@@ -102,14 +102,27 @@ class TriaxialOutputConfig(ConfigModel):
 
 
 class TriaxialConfig(ConfigModel):
-    """A virtual drained triaxial test (SPEC C7); sections as the TOML tables of the same names."""
+    """A virtual drained triaxial test (SPEC C7); sections as the TOML tables of the same names.
+
+    The breakage section is the oedometer's, with density scaling on by default (the shipped
+    oedometer configs turn it on too), and an unset ``breakage.expansion_time`` meaning
+    :meth:`reference_expansion_time` of this sample (the rule the oedometer configs write out
+    per size) rather than a step count.
+    """
 
     name: str = "triaxial"
     sample: TriaxialSampleConfig = TriaxialSampleConfig()
     material: MaterialConfig = MaterialConfig()
     loading: TriaxialLoadingConfig = TriaxialLoadingConfig()
-    breakage: BreakageConfig = BreakageConfig()
+    breakage: BreakageConfig = BreakageConfig(density_scaling=True)
     output: TriaxialOutputConfig = TriaxialOutputConfig()
+
+    @model_validator(mode="after")
+    def _strength(self):
+        if self.breakage.enabled and self.breakage.q_s is None and _row(self.sample.nominal_diameter) is None:
+            raise ValueError(f"no Table V.2 row for nominal_diameter = {self.sample.nominal_diameter:g} m: "
+                             "set breakage.q_s (the strength at d_n)")
+        return self
 
     def strain_rate(self) -> float:
         """Axial strain rate of the shear [1/s] at ``loading.inertial_number``: ``I / (d_n sqrt(ρ/σ_3))``."""

@@ -48,16 +48,14 @@ def triaxial_rows(config: TriaxialConfig, sizes, confining, breakage=(True, Fals
         raise InputError("needs at least one size, one confining stress and one breakage setting",
                          field="sizes" if not sizes else "confining" if not confining else "breakage")
     rows = []
-    for d in sizes:
-        for s3 in confining:
-            for b in breakage:
+    # the sizes innermost: the workers that start together deposit different samples, and the
+    # later tests of a size find its deposit in the cache
+    for s3 in confining:
+        for b in breakage:
+            for d in sizes:
                 name = _label(d, s3, b)
                 over = {"name": name, "sample.nominal_diameter": float(d), "loading.confining_stress": float(s3),
                         "breakage.enabled": bool(b)}
-                if b:
-                    # the oedometer's shipped rule: the expansion lasts its reduced steps at the initial step
-                    cfg = with_overrides(config, over)
-                    over["breakage.expansion_time"] = float(f"{cfg.reference_expansion_time():.3g}")
                 rows.append(dict(key=name, config=with_overrides(config, over).model_dump(mode="json")))
     return rows
 
@@ -66,10 +64,13 @@ def run_triaxial_in_folder(cfg: TriaxialConfig, folder, deposit=None, progress=N
     """Run ``cfg`` in ``folder`` (tables, ``checkpoint/``), or read back what a study left there.
 
     Returns ``(result, how)``: ``"reused"`` (the folder holds the finished run of this config),
-    ``"resumed"`` (carried on from its checkpoint) or ``"ran"``. A finished run of another
-    config without a checkpoint is refused, naming the field: results are not overwritten.
+    ``"resumed"`` (carried on from its checkpoint, which :meth:`TriaxialTest.run` accepts only
+    for this config or this config with another final strain, naming the field that differs)
+    or ``"ran"``. A finished run of another config without a checkpoint is refused, naming the
+    field: results are not overwritten. The test's VTK frames go to ``folder/vtk``.
     """
     folder = Path(folder)
+    cfg = with_overrides(cfg, {"output.directory": str(folder)})
     ck = folder / "checkpoint"
     summary = folder / "summary.json"
     changed = []
@@ -135,7 +136,8 @@ def run_triaxial_study(config: TriaxialConfig | None = None, *, out_dir, sizes=(
         Base config (default: the shipped defaults); with ``quick``, :data:`QUICK` on top.
     out_dir : path
         Each test in ``<out_dir>/<name>`` (a rerun reads back the finished tests and carries on
-        the interrupted ones); deposits shared in ``<out_dir>/deposit``.
+        the interrupted ones); deposits shared in ``<out_dir>/deposit``. A remote ``scheduler``
+        needs it on a file system its workers share.
     sizes, confining, breakage
         Nominal sizes [m] (Table V.2 rows: 2.5, 5, 10 mm), σ_3 [Pa] (the lab's 300–1500 kPa),
         and which of crushable / rigid particles.
@@ -155,7 +157,8 @@ def run_triaxial_study(config: TriaxialConfig | None = None, *, out_dir, sizes=(
     config = config or TriaxialConfig()
     if quick:
         config = with_overrides(config, QUICK)
-    out = Path(out_dir)
+    # absolute: the workers of a remote scheduler (on a shared file system) may start elsewhere
+    out = Path(out_dir).resolve()
     rows = [dict(r, folder=str(out / r["key"]), deposit=str(out / "deposit"))
             for r in triaxial_rows(config, sizes, confining, breakage)]
     runs = run_ensemble(_task, rows, scheduler=scheduler, n_workers=n_workers, progress=progress,
@@ -170,6 +173,7 @@ def run_triaxial_study(config: TriaxialConfig | None = None, *, out_dir, sizes=(
     table.insert(2, "breakage", [results[k].config.breakage.enabled for k in ixs])
     table["relative_breakage_hardin"] = [results[k].relative_breakage() for k in ixs]
     table["n_final"] = [int(results[k].diameters.size) for k in ixs]
+    table["volumetric_strain_end [%]"] = [100 * results[k].curve["eps_v"].iloc[-1] for k in ixs]
     by_flag = {}
     for k, ix in ixs.items():
         by_flag.setdefault("crushable" if results[k].config.breakage.enabled else "rigid", []).append(ix)

@@ -65,19 +65,23 @@ def test_the_processor_pauses_the_loading_walls_only():
     s.add_spheres(np.zeros((1, 3)), np.array([1e-3]))
     s.add_wall(plane((0, 0, -2e-3), (0, 0, 1), servo=Servo(1e5, 1e-4)))
     s.add_wall(plane((-2e-3, 0, 0), (1, 0, 0), servo=Servo(1e5, 1e-4)))
+    s.add_wall(plane((0, 0, 2e-3), (0, 0, -1), velocity=(0, 0, -0.01)))
     law = WeibullStrength(5e6, 2e-3, 3.24)
-    pr = BreakageProcessor(s, law, loading_walls=(0,))
-    side = s.walls[1].servo
+    servos = [w.servo for w in s.walls]
+    # a wall named twice is paused once (pausing it again would save its paused state)
+    pr = BreakageProcessor(s, law, loading_walls=(0, 2, 0))
     pr._pause_loading()
-    assert s.walls[0].servo is None and s.walls[1].servo is side
+    assert s.walls[0].servo is None and s.walls[1].servo is servos[1] and s.walls[2].velocity[2] == 0.0
     pr._resume_loading()
-    assert s.walls[0].servo is not None and s.walls[1].servo is side
+    assert [w.servo for w in s.walls] == servos and s.walls[0].servo is servos[0]
+    assert s.walls[2].velocity[2] == -0.01
     everything = BreakageProcessor(s, law)
     everything._pause_loading()
     assert s.walls[0].servo is None and s.walls[1].servo is None
     everything._resume_loading()
-    with pytest.raises(InputError, match="loading_walls.*0 ... 1"):
-        BreakageProcessor(s, law, loading_walls=(2,))
+    assert s.walls[0].servo is servos[0] and s.walls[1].servo is servos[1] and s.walls[2].velocity[2] == -0.01
+    with pytest.raises(InputError, match="loading_walls.*0 ... 2"):
+        BreakageProcessor(s, law, loading_walls=(3,))
 
 
 def test_consolidation_is_isotropic_and_the_shear_holds_sigma_3(rigid):
@@ -100,12 +104,12 @@ def test_consolidation_is_isotropic_and_the_shear_holds_sigma_3(rigid):
     assert res.relative_breakage() == 0.0
 
 
-def test_volumetric_strain_is_the_box_and_agrees_with_the_void_ratio(rigid):
+def test_volumetric_strain_agrees_with_the_void_ratio(rigid):
     _, res = rigid
     c = res.curve
-    vol = c["height"] * c["width_x"] * c["width_y"]
-    assert np.allclose(c["eps_v"], 1 - vol / vol.iloc[0], rtol=0, atol=1e-14)
-    # V = V_s (1 + e): the spheres cut by the walls (overlaps of a few µm) aside
+    # V = V_s (1 + e), e measured from the spheres inside the walls (the few µm cut off by the
+    # walls aside), ε_v from the walls' positions
+    assert c["eps_v"].iloc[-1] != 0.0
     assert np.allclose(1 - (1 + c["e"]) / (1 + c["e"].iloc[0]), c["eps_v"], rtol=0, atol=2e-4)
 
 
@@ -113,14 +117,15 @@ def test_the_record_goes_through_the_lab_analysis(rigid):
     cfg, res = rigid
     rec = res.record
     assert rec.origin == "simulation" and rec.confining_stress == cfg.loading.confining_stress
-    assert rec.max_size == pytest.approx(res.initial_diameters.max())
     ix = triaxial_indexes(rec)
     c = res.curve
     # E_1 at 1 % axial strain: a reading of the record, the lab's formula
     assert ix.secant_modulus == pytest.approx(c["q"].iloc[1] / 0.01, rel=1e-9)
     q_f = ix.failure_deviator
+    assert q_f == c["q"].max()
     assert math.sin(ix.friction_angle) == pytest.approx(q_f / (q_f + 2 * rec.confining_stress), rel=1e-12)
-    assert res.summary()["failure_deviator"] == q_f
+    # d_M: the grading's, as the lab's d_M is its gradation's
+    assert rec.max_size == cfg.sample.grading()[1]
 
 
 def test_breakage_conserves_mass_and_the_sides_keep_sigma_3(crushed):
@@ -134,8 +139,13 @@ def test_breakage_conserves_mass_and_the_sides_keep_sigma_3(crushed):
     v0 = math.pi / 6 * (res.initial_diameters ** 3).sum()
     assert np.allclose(c["solid_volume"], v0, rtol=1e-12, atol=0)
     assert math.pi / 6 * (res.diameters ** 3).sum() == pytest.approx(v0, rel=1e-12)
-    # the confining walls were not paused while the processor ran
+    # the confining walls were not paused while the processor ran: σ_3 held through the breakage,
+    # as the processor leaves the sample (paused, the sides would stand still as the broken sample
+    # shrinks, and their stress drop), while the deviator drops, the platen standing still
     s3 = cfg.loading.confining_stress
+    hit = c[c["broken"] > 0]
+    assert len(hit) and np.all(np.abs(hit["sigma_3_after_breakage"] - s3) < 0.05 * s3)
+    assert np.all(hit["q_after_breakage"] < hit["q"])
     assert np.all(np.abs(c["sigma_3"] - s3) < cfg.loading.stress_tolerance * s3)
     assert res.relative_breakage() > 0.0
     d_limit = 0.015 * np.median(res.initial_diameters)
@@ -150,14 +160,22 @@ def test_a_resumed_run_is_the_uninterrupted_one(crushed, deposit, tmp_path):
     first = TriaxialTest(cfg).run(deposit_cache=deposit, checkpoint=ck, max_readings=0)
     assert len(first.curve) == 1 and full.curve["broken"].iloc[1:].sum() > 0
     rest = TriaxialTest(cfg).run(checkpoint=ck, resume=True)
-    cols = [k for k in full.curve.columns if not k.startswith("wall") and k != "wall_time"]
+    cols = [k for k in full.curve.columns if not k.startswith("wall")]
     pd.testing.assert_frame_equal(rest.curve[cols], full.curve[cols])
-    assert np.array_equal(rest.diameters, full.diameters)
+    pd.testing.assert_frame_equal(rest.gradation, full.gradation)
+    assert np.array_equal(rest.diameters, full.diameters) and rest.events == full.events
+    # and a run that writes no checkpoint is the same run
+    bare = TriaxialTest(cfg).run(deposit_cache=deposit)
+    pd.testing.assert_frame_equal(bare.curve[cols], full.curve[cols])
     # carried on further: only the final strain may change
     longer = TriaxialTest(with_overrides(cfg, {"loading.final_strain": 0.03})).run(checkpoint=ck_full, resume=True)
     assert len(longer.curve) == 4 and longer.curve["eps_a"].iloc[-1] == pytest.approx(0.03, abs=1e-12)
     with pytest.raises(InputError, match="confining_stress"):
         TriaxialTest(with_overrides(cfg, {"loading.confining_stress": 2e6})).run(checkpoint=ck, resume=True)
+    with pytest.raises(InputError, match="past the final strain"):
+        TriaxialTest(with_overrides(cfg, {"loading.final_strain": 0.01})).run(checkpoint=ck, resume=True)
+    with pytest.raises(InputError, match="output.checkpoint"):
+        TriaxialTest(cfg).run(resume=True)
 
 
 def test_written_results_read_back(rigid, tmp_path):
@@ -175,7 +193,8 @@ def test_written_results_read_back(rigid, tmp_path):
 
 def test_config_errors_name_the_field(tmp_path):
     cfg = load_config(TriaxialConfig, CONFIGS / "triaxial.toml")
-    assert cfg.sample == TriaxialConfig().sample and cfg.loading == TriaxialConfig().loading
+    d = TriaxialConfig()
+    assert (cfg.sample, cfg.material, cfg.loading, cfg.breakage) == (d.sample, d.material, d.loading, d.breakage)
     bad = tmp_path / "bad.toml"
     bad.write_text("[loading]\nconfining_stres = 3e5\n")
     with pytest.raises(InputError, match="loading.confining_stres"):
@@ -186,5 +205,20 @@ def test_config_errors_name_the_field(tmp_path):
     bad.write_text("[sample]\nnominal_diameter = 7e-3\n")
     with pytest.raises(InputError, match="Table V.2"):
         load_config(TriaxialConfig, bad)
+    # sizes of their own but no strength: refused on load, not after the deposition
+    bad.write_text("[sample]\nnominal_diameter = 7e-3\nd_min = 6.7e-3\nd_max = 7.3e-3\n")
+    with pytest.raises(InputError, match="breakage.q_s"):
+        load_config(TriaxialConfig, bad)
+    bad.write_text("[sample]\nnominal_diameter = 7e-3\nd_min = 6.7e-3\nd_max = 7.3e-3\n[breakage]\nq_s = 5e6\n")
+    assert load_config(TriaxialConfig, bad).strength_law().q0_ref == 5e6
     with pytest.raises(InputError, match="sample.n_balls"):
         TriaxialTest(with_overrides(TriaxialConfig(), {"sample.n_balls": 10})).run()
+
+
+def test_a_crushable_sample_that_breaks_nothing_runs_as_the_rigid_one(rigid, deposit):
+    cfg, res = rigid
+    strong = TriaxialTest(with_overrides(cfg, {"breakage.enabled": True, "breakage.q_s": 1e12})).run(
+        deposit_cache=deposit)
+    assert strong.curve["broken_total"].iloc[-1] == 0
+    cols = ["eps_a", "eps_v", "q", "sigma_3", "e", "mean_cn", "steps", "sim_time"]
+    pd.testing.assert_frame_equal(strong.curve[cols], res.curve[cols])
