@@ -84,28 +84,20 @@ def run_in_folder(cfg: OedometerConfig, folder: Path, deposit: Path | None = Non
     """
     import json
 
-    from rockfill.config import config_changes
     from rockfill.experiments.oedometer import read_result
+    from rockfill.experiments.run_folder import run_folder_state
 
     folder = Path(folder)
     ck = folder / "checkpoint"
-    summary = folder / "summary.json"
-    changed = []
-    if summary.exists():
-        changed = config_changes(json.loads(summary.read_text())["config"], cfg, ignore=("output",))
-        if not changed:
-            if log:
-                log(f"{folder}: {_SAID['reused']}")
-            return read_result(folder), "reused"
-    resume = (ck / "state.json").exists()
-    if resume:
+    how = run_folder_state(folder, cfg)
+    if how == "reused":
         if log:
-            last = len(json.loads((ck / "state.json").read_text())["rows"]["curve"]) - 1
-            log(f"{folder}: {_SAID['resumed']} after level {last}")
-    elif changed:
-        raise InputError(f"holds a finished run of another config (differs in {', '.join(changed)}) and no "
-                         "checkpoint; delete the folder or choose another output folder", source=str(folder),
-                         field=changed[0])
+            log(f"{folder}: {_SAID['reused']}")
+        return read_result(folder), "reused"
+    resume = how == "resumed"
+    if log and resume:
+        last = len(json.loads((ck / "state.json").read_text())["rows"]["curve"]) - 1
+        log(f"{folder}: {_SAID['resumed']} after level {last}")
     elif log:
         log(f"{folder}: running")
     res = OedometerTest(cfg).run(checkpoint=ck, resume=resume, progress=progress, deposit_cache=deposit)

@@ -40,23 +40,12 @@ def place_in_cylinder(radii, rc: float, height: float, rng: np.random.Generator,
     ndarray (n, 3)
         Sphere centres [m].
     """
-    r = np.asarray(radii, float)
-    h = float(height)
-    pos = np.zeros((r.size, 3))
-    placed = 0
-    for k, rk in enumerate(r):
-        for _ in range(20000):
-            rr = (rc - rk) * math.sqrt(rng.random())
-            t = 2 * math.pi * rng.random()
-            x = np.array([rr * math.cos(t), rr * math.sin(t), rng.uniform(rk, h - rk)])
-            if placed == 0 or np.all(((pos[:placed] - x) ** 2).sum(1) >= (r[:placed] + rk) ** 2):
-                break
-        else:
-            h += grow  # too dense: grow the column and go on
-            x = np.array([0.0, 0.0, h - rk])
-        pos[k] = x
-        placed += 1
-    return pos
+    def draw_xy(rk):
+        rr = (rc - rk) * math.sqrt(rng.random())
+        t = 2 * math.pi * rng.random()
+        return rr * math.cos(t), rr * math.sin(t)
+
+    return _place(radii, height, draw_xy, rng, grow)
 
 
 def place_in_box(radii, width: float, height: float, rng: np.random.Generator, *, grow: float) -> np.ndarray:
@@ -83,17 +72,27 @@ def place_in_box(radii, width: float, height: float, rng: np.random.Generator, *
     ndarray (n, 3)
         Sphere centres [m].
     """
+    half = 0.5 * float(width)
+
+    def draw_xy(rk):
+        return rng.uniform(rk - half, half - rk), rng.uniform(rk - half, half - rk)
+
+    return _place(radii, height, draw_xy, rng, grow)
+
+
+def _place(radii, height, draw_xy, rng, grow) -> np.ndarray:
+    """The rejection loop of both: ``draw_xy(r)`` draws a centre's x, y, then z is drawn in ``[r, h − r]``."""
     r = np.asarray(radii, float)
     h = float(height)
-    half = 0.5 * float(width)
     pos = np.zeros((r.size, 3))
     for k, rk in enumerate(r):
         for _ in range(20000):
-            x = np.array([rng.uniform(rk - half, half - rk), rng.uniform(rk - half, half - rk), rng.uniform(rk, h - rk)])
-            if k == 0 or np.all(((pos[:k] - x) ** 2).sum(1) >= (r[:k] + rk) ** 2):
+            x, y = draw_xy(rk)
+            c = np.array([x, y, rng.uniform(rk, h - rk)])
+            if k == 0 or np.all(((pos[:k] - c) ** 2).sum(1) >= (r[:k] + rk) ** 2):
                 break
         else:
-            h += grow
-            x = np.array([0.0, 0.0, h - rk])
-        pos[k] = x
+            h += grow  # too dense: grow the column and go on
+            c = np.array([0.0, 0.0, h - rk])
+        pos[k] = c
     return pos

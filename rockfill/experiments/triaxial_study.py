@@ -14,7 +14,6 @@ ones), and the lab's figures: the curves of each σ_3 (Fig. III.8) and φ_f agai
 
 from __future__ import annotations
 
-import json
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -22,10 +21,11 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from rockfill.config import config_changes, with_overrides
+from rockfill.config import with_overrides
 from rockfill.errors import InputError
 from rockfill.experiments.triaxial import TriaxialResult, TriaxialTest, read_triaxial_result
 from rockfill.experiments.triaxial_config import TriaxialConfig
+from rockfill.experiments.run_folder import run_folder_state
 
 __all__ = ["QUICK", "TriaxialStudyResult", "run_triaxial_in_folder", "run_triaxial_study", "triaxial_rows"]
 
@@ -71,18 +71,11 @@ def run_triaxial_in_folder(cfg: TriaxialConfig, folder, deposit=None, progress=N
     """
     folder = Path(folder)
     cfg = with_overrides(cfg, {"output.directory": str(folder)})
+    how = run_folder_state(folder, cfg)
+    if how == "reused":
+        return read_triaxial_result(folder), "reused"
     ck = folder / "checkpoint"
-    summary = folder / "summary.json"
-    changed = []
-    if summary.exists():
-        changed = config_changes(json.loads(summary.read_text())["config"], cfg, ignore=("output",))
-        if not changed:
-            return read_triaxial_result(folder), "reused"
-    resume = (ck / "state.json").exists()
-    if changed and not resume:
-        raise InputError(f"holds a finished run of another config (differs in {', '.join(changed)}) and no "
-                         "checkpoint; delete the folder or choose another output folder", source=str(folder),
-                         field=changed[0])
+    resume = how == "resumed"
     res = TriaxialTest(cfg).run(checkpoint=ck, resume=resume, progress=progress, deposit_cache=deposit)
     res.write(folder)
     return res, "resumed" if resume else "ran"
