@@ -12,11 +12,16 @@ that its laboratory tests show (Ch. III §5.3–5.6) and that the population bal
 - breakage weakens the sample: φ_f of the crushable sample at most that of the rigid one, for
   every size and σ_3;
 - the stress ratio at failure falls as σ_3 rises (Fig. III.10a, (σ1−σ3)_f/σ3 falls with σ3; here
-  for the crushable samples, whose strength envelope curves because they break more);
+  for the crushable samples, whose strength envelope curves because they break more), checked
+  twice: M_f itself, and M_f of the crushable sample over that of the rigid one on the same
+  deposit (the part of the strength breakage takes, free of the scatter from one sample to
+  another, which for 500 balls is of the size of the effect where little breaks);
+- the strength breakage takes grows with the particle size at each σ_3 (the same ratio);
 - more breakage under a higher σ_3 (Fig. III.14: the grading curves shift with σ3), by Hardin's B_r;
 - more breakage in the larger particles at the same σ_3 (size hardening, Eq. V.12: the larger the
   particle the weaker);
-- breakage adds contraction: ε_v at the end of the crushable sample above the rigid one's.
+- breakage adds contraction: ε_v at the end of the crushable sample above the rigid one's, where
+  anything broke (a crushable sample that breaks nothing runs exactly as the rigid one).
 
 Printed beside them, not checked: the lab's rise of φ_f with d_M (Fig. III.10b) belongs to graded
 samples compacted to one relative density, whose density rises with d_M (Table III.1); uniform
@@ -46,18 +51,29 @@ def checks(table: pd.DataFrame) -> list[tuple[str, bool, str]]:
         a, b = crush.loc[both, "friction_angle [deg]"], rigid.loc[both, "friction_angle [deg]"]
         out.append(("breakage weakens: φ_f crushable <= rigid", bool(np.all(a <= b + 1e-9)),
                     ", ".join(f"{d:g} mm/{s:g} kPa {x:.1f}° vs {y:.1f}°" for (d, s), x, y in zip(both, a, b))))
-        ea, eb = crush.loc[both, "volumetric_strain_end [%]"], rigid.loc[both, "volumetric_strain_end [%]"]
-        out.append(("breakage adds contraction: ε_v at the end crushable > rigid", bool(np.all(ea > eb)),
-                    ", ".join(f"{x:+.2f} % vs {y:+.2f} %" for x, y in zip(ea, eb))))
+        # where something broke: a sample that breaks nothing runs exactly as the rigid one
+        broke = [k for k in both if crush.loc[k, "relative_breakage_hardin"] > 0]
+        ea, eb = crush.loc[broke, "volumetric_strain_end [%]"], rigid.loc[broke, "volumetric_strain_end [%]"]
+        out.append(("breakage adds contraction: ε_v at the end crushable > rigid (where something broke)",
+                    bool(len(broke)) and bool(np.all(ea.to_numpy() > eb.to_numpy())),
+                    ", ".join(f"{d:g} mm/{s:g} kPa {x:+.2f} % vs {y:+.2f} %" for (d, s), x, y in zip(broke, ea, eb))))
     sizes = sorted(crush.index.get_level_values(0).unique())
     levels = sorted(crush.index.get_level_values(1).unique())
+    # the strength lost to breakage: crushable against rigid on the same deposit, consolidated the
+    # same way, so that the scatter of one 500-ball sample to another cancels
+    loss = (crush["failure_stress_ratio [-]"] / rigid["failure_stress_ratio [-]"]).dropna()
     if len(levels) >= 2:
         ok, txt = True, []
         for d in sizes:
             m = crush.loc[d, "failure_stress_ratio [-]"].to_numpy()
             ok &= bool(np.all(np.diff(m) < 0))
-            txt.append(f"{d:g} mm: " + " > ".join(f"{x:.3f}" for x in m))
+            txt.append(f"{d:g} mm: " + ", ".join(f"{x:.3f}" for x in m))
         out.append(("M_f of the crushable samples falls as σ_3 rises", ok, "; ".join(txt)))
+        if len(loss):
+            ok = all(np.all(np.diff(loss.loc[d].sort_index().to_numpy()) < 0) for d in sizes if d in loss.index)
+            out.append(("M_f crushable / M_f rigid falls as σ_3 rises", bool(ok), "; ".join(
+                f"{d:g} mm: " + ", ".join(f"{x:.3f}" for x in loss.loc[d].sort_index()) for d in sizes
+                if d in loss.index)))
         ok = all(np.all(np.diff(crush.loc[d, "relative_breakage_hardin"].to_numpy()) > 0) for d in sizes)
         out.append(("B_r rises with σ_3", bool(ok), "; ".join(
             f"{d:g} mm: " + " < ".join(f"{x:.4f}" for x in crush.loc[d, "relative_breakage_hardin"]) for d in sizes)))
@@ -69,6 +85,13 @@ def checks(table: pd.DataFrame) -> list[tuple[str, bool, str]]:
             ok &= bool(np.all(np.diff(br) > 0))
             txt.append(f"{s:g} kPa: " + " < ".join(f"{x:.4f}" for x in br))
         out.append(("B_r rises with d_n (larger particles weaker, Eq. V.12)", ok, "; ".join(txt)))
+        if len(loss):
+            ok, txt = True, []
+            for s in levels:
+                v = loss.xs(s, level=1).sort_index().to_numpy()
+                ok &= bool(np.all(np.diff(v) <= 0)) and v[-1] < v[0]
+                txt.append(f"{s:g} kPa: " + ", ".join(f"{x:.3f}" for x in v))
+            out.append(("M_f crushable / M_f rigid falls as d_n rises", ok, "; ".join(txt)))
     return out
 
 

@@ -2,10 +2,10 @@
 
 ``TriaxialTest(config).run() → TriaxialResult``: balls of uniform size (a Table V.2 grading)
 are deposited under gravity, frictionless, in a box of square base; gravity is switched off,
-and six rigid walls consolidate the sample isotropically to σ_3 with stress servos (the four
-side walls and the top; the bottom stays), still frictionless by default
-(``loading.frictionless_consolidation``: the densest sample, as the lab compacts its
-specimens to D_r = 0.9), then with friction restored. Then the top platen
+and six rigid walls consolidate the sample isotropically with stress servos (the four side
+walls and the top; the bottom stays): by default first frictionless under a seating stress
+(``loading.frictionless_consolidation``, ``loading.seating_stress``: a dense sample, as the lab
+compacts its specimens to D_r = 0.9), then with friction restored to σ_3. Then the top platen
 shears it by axial strain increments while the four side walls hold σ_3: after each
 increment the platen stands still, the sample is balanced and read, then the breakage processor
 of the oedometer (Fig. V.8, q_CN or any other criterion) breaks what that load breaks, the
@@ -333,6 +333,10 @@ class TriaxialTest:
         self._recorder = s.add_recorder(self.update_areas, lc.area_every)
         return s
 
+    def _set_targets(self, walls, stress):
+        for k in walls:
+            self.scene.walls[k].servo.target_stress = float(stress)
+
     def _restore_friction(self):
         m = self.config.material
         set_material(self.scene, 0, Material(m.young, m.poisson, m.density, m.friction_angle, name="ball"))
@@ -340,14 +344,16 @@ class TriaxialTest:
     # ------------------------------------------------------------------ phases
     def _balanced(self, walls) -> bool:
         lc = self.config.loading
-        target = lc.confining_stress
         area = self.face_areas()
-        ok = all(abs(self._push(k) / area[k] - target) < lc.stress_tolerance * target for k in walls)
+        ok = True
+        for k in walls:
+            target = self.scene.walls[k].servo.target_stress
+            ok &= abs(self._push(k) / area[k] - target) < lc.stress_tolerance * target
         # the top need not touch during the shear: a sample that broke may stand clear of the still platen
         return ok and unbalanced_force_ratio(self.scene) < lc.unbalanced_tolerance
 
     def _settle(self, walls) -> bool:
-        """Run until each servo wall of ``walls`` holds σ_3 and the pack is balanced; False on time-out."""
+        """Run until each servo wall of ``walls`` holds its target and the pack is balanced; False on time-out."""
         s = self.scene
         lc = self.config.loading
         t0 = s.time
@@ -521,11 +527,18 @@ class TriaxialTest:
             self._sieves = np.geomspace(dl * 0.9, d0.max() * 1.0001, 40)
             ph = dict.fromkeys(phases, 0)
             n0, tw = self.scene.step_count, _time.perf_counter()
-            settled, broken, waves = self._hold((TOP,) + SIDES, ph)
+            moving = (TOP,) + SIDES
+            broken = waves = 0
             if c.loading.frictionless_consolidation:
+                # compacted frictionless under the seating stress only: pressed frictionless to a
+                # high σ_3, the near-uniform balls order (a 10 mm sample at 1.5 MPa came out as a
+                # crystal, local q6 0.59, and carried 5 times the deviator of the others)
+                self._set_targets(moving, min(c.loading.seating_stress, c.loading.confining_stress))
+                _, broken, waves = self._hold(moving, ph)
                 self._restore_friction()
-                settled, more, w2 = self._hold((TOP,) + SIDES, ph)
-                broken, waves = broken + more, waves + w2
+                self._set_targets(moving, c.loading.confining_stress)
+            settled, more, w2 = self._hold(moving, ph)
+            broken, waves = broken + more, waves + w2
             # the shear starts from here: the top is driven by its speed from now on
             self.scene.walls[TOP].servo = None
             self.scene.set_wall_velocity(TOP, (0.0, 0.0, 0.0))

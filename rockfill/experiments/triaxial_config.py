@@ -62,10 +62,12 @@ class TriaxialLoadingConfig(ConfigModel):
     ``inertial_number`` sets the platen's speed: ``ε̇ = I / (d_n sqrt(ρ/σ_3))`` (GDR MiDi's
     inertial number; below 1e-3 the shear is quasi-static), unless ``axial_speed`` [m/s] is
     given. ``wall_speed`` caps the confining walls (default 0.05 m/s × d_n/2.5 mm, the
-    oedometer's pre-compression speed). ``frictionless_consolidation``: consolidate the
-    frictionless deposit to σ_3 and restore friction only then (a dense sample, as the lab's
-    specimens compacted to D_r = 0.9); false: restore it before, as the oedometer does (a
-    looser one).
+    oedometer's pre-compression speed). ``frictionless_consolidation``: compact the
+    frictionless deposit under ``seating_stress`` (the oedometer's pre-compression, 30 kPa),
+    then restore friction and consolidate to σ_3 (a dense sample, as the lab's specimens
+    compacted to D_r = 0.9; pressed frictionless to a high σ_3 the near-uniform balls order
+    into a crystal); false: restore friction first and consolidate to σ_3 with it, as the
+    oedometer does (a looser sample).
     """
 
     deposit_gravity: float = Field(9.81, gt=0)
@@ -73,6 +75,7 @@ class TriaxialLoadingConfig(ConfigModel):
     deposit_max_time: float = Field(0.5, gt=0)
     deposit_energy_ratio: float = Field(0.01, gt=0)
     frictionless_consolidation: bool = True
+    seating_stress: float = Field(30e3, gt=0)
     confining_stress: float = Field(300e3, gt=0)
     strain_increment: float = Field(0.0025, gt=0, le=0.05)
     final_strain: float = Field(0.15, gt=0, le=0.5)
