@@ -196,20 +196,17 @@ def test_config_errors_name_the_field(tmp_path):
     d = TriaxialConfig()
     assert (cfg.sample, cfg.material, cfg.loading, cfg.breakage) == (d.sample, d.material, d.loading, d.breakage)
     bad = tmp_path / "bad.toml"
-    bad.write_text("[loading]\nconfining_stres = 3e5\n")
-    with pytest.raises(InputError, match="loading.confining_stres"):
-        load_config(TriaxialConfig, bad)
-    bad.write_text("[loading]\nfinal_strain = 0.001\nstrain_increment = 0.01\n")
-    with pytest.raises(InputError, match="final_strain must be >= strain_increment"):
-        load_config(TriaxialConfig, bad)
-    bad.write_text("[sample]\nnominal_diameter = 7e-3\n")
-    with pytest.raises(InputError, match="Table V.2"):
-        load_config(TriaxialConfig, bad)
-    # sizes of their own but no strength: refused on load, not after the deposition
-    bad.write_text("[sample]\nnominal_diameter = 7e-3\nd_min = 6.7e-3\nd_max = 7.3e-3\n")
-    with pytest.raises(InputError, match="breakage.q_s"):
-        load_config(TriaxialConfig, bad)
-    bad.write_text("[sample]\nnominal_diameter = 7e-3\nd_min = 6.7e-3\nd_max = 7.3e-3\n[breakage]\nq_s = 5e6\n")
+    own_sizes = "[sample]\nnominal_diameter = 7e-3\nd_min = 6.7e-3\nd_max = 7.3e-3\n"
+    for text, said in (("[loading]\nconfining_stres = 3e5\n", "loading.confining_stres"),
+                       ("[loading]\nfinal_strain = 0.001\nstrain_increment = 0.01\n",
+                        "final_strain must be >= strain_increment"),
+                       ("[sample]\nnominal_diameter = 7e-3\n", "Table V.2"),
+                       # sizes of their own but no strength: refused on load, not after the deposition
+                       (own_sizes, "breakage.q_s")):
+        bad.write_text(text)
+        with pytest.raises(InputError, match=said):
+            load_config(TriaxialConfig, bad)
+    bad.write_text(own_sizes + "[breakage]\nq_s = 5e6\n")
     assert load_config(TriaxialConfig, bad).strength_law().q0_ref == 5e6
     with pytest.raises(InputError, match="sample.n_balls"):
         TriaxialTest(with_overrides(TriaxialConfig(), {"sample.n_balls": 10})).run()
