@@ -40,12 +40,12 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from rockfill.breakage.processor import BreakageProcessor, BreakageSettings, compute_sphere_stresses, \
-    unbalanced_force_ratio
+from rockfill.breakage.processor import BreakageProcessor, BreakageSettings, unbalanced_force_ratio
 from rockfill.breakage.replacement import comminution_limit
 from rockfill.config import config_changes, json_digest
 from rockfill.dem import HertzMindlinLaw, Material, Scene, Servo, load_checkpoint, plane, save_checkpoint
 from rockfill.dem.measure import void_ratio_box
+from rockfill.dem.measure.interactions import count_scene_contacts
 from rockfill.dem.portable import cube, dot3
 from rockfill.dem.resize import set_material
 from rockfill.errors import InputError
@@ -330,7 +330,7 @@ class TriaxialTest:
         for k in SIDES:
             s.walls[k].servo = Servo(lc.confining_stress, 1.0, c.wall_speed(), lc.servo_gain)
         self.update_areas()
-        self._recorder = s.add_recorder(self.update_areas, lc.area_every)
+        s.add_recorder(self.update_areas, lc.area_every)
         return s
 
     def _set_targets(self, walls, stress):
@@ -422,7 +422,7 @@ class TriaxialTest:
         vol = h * wx * wy
         if k == 0:
             self._h0, self._v0 = h, vol
-        cn = compute_sphere_stresses(s).state.cn
+        cn = count_scene_contacts(s, include_walls=True)
         rows["curve"].append(dict(reading=k, eps_target=eps_target, eps_a=(self._h0 - h) / self._h0,
                                   eps_v=(self._v0 - vol) / self._v0, q=st["sigma_1"] - st["sigma_3"],
                                   p=(st["sigma_1"] + 2.0 * st["sigma_3"]) / 3.0, **st, e=self.void_ratio(),
@@ -501,7 +501,7 @@ class TriaxialTest:
             # recorder goes on updating them on the same steps as in the uninterrupted run
             self.scene = load_checkpoint(ck / "scene.npz")
             s = self.scene
-            self._recorder = s.add_recorder(self.update_areas, c.loading.area_every)
+            s.add_recorder(self.update_areas, c.loading.area_every)
             self._h0, self._v0 = meta["h0"], meta["v0"]
             self._sieves = np.array(meta["sieves"])
             self._d0 = np.array(meta["initial_diameters"])

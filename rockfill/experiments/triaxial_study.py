@@ -18,7 +18,6 @@ import math
 from dataclasses import dataclass
 from pathlib import Path
 
-import numpy as np
 import pandas as pd
 
 from rockfill.config import with_overrides
@@ -186,23 +185,14 @@ def run_triaxial_study(config: TriaxialConfig | None = None, *, out_dir, sizes=(
         figs += save_figure(fig, out / f"fig_curves_s3_{s3 / 1e3:g}kPa")
         plt.close(fig)
     fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(10, 4.2))
-    for flag, mark in (("crushable", "o-"), ("rigid", "s--")):
-        for s3 in levels:
-            sel = [(results[k].config.sample.nominal_diameter, ixs[k]) for k in results
-                   if results[k].record.confining_stress == s3 and
-                   ("crushable" if results[k].config.breakage.enabled else "rigid") == flag]
-            if not sel:
-                continue
-            sel.sort(key=lambda t: t[0])
-            d = np.array([t[0] for t in sel]) * 1e3
-            ax1.plot(d, [math.degrees(t[1].friction_angle) for t in sel], mark, label=f"{flag}, σ_3 = {s3 / 1e3:g} kPa")
-            if flag == "crushable":
-                br = [results[k].relative_breakage() for k in results if results[k].record.confining_stress == s3
-                      and results[k].config.breakage.enabled]
-                dd = [results[k].config.sample.nominal_diameter * 1e3 for k in results
-                      if results[k].record.confining_stress == s3 and results[k].config.breakage.enabled]
-                o = np.argsort(dd)
-                ax2.plot(np.array(dd)[o], np.array(br)[o], "o-", label=f"σ_3 = {s3 / 1e3:g} kPa")
+    # from the indexes table: B_r computed once per test, not again for the figure
+    for (flag, s3), g in table.sort_values("nominal_diameter [mm]").groupby(
+            ["breakage", "confining_stress [kPa]"], sort=True):
+        name, mark = ("crushable", "o-") if flag else ("rigid", "s--")
+        d = g["nominal_diameter [mm]"]
+        ax1.plot(d, g["friction_angle [deg]"], mark, label=f"{name}, σ_3 = {s3:g} kPa")
+        if flag:
+            ax2.plot(d, g["relative_breakage_hardin"], "o-", label=f"σ_3 = {s3:g} kPa")
     ax1.set_xlabel("nominal particle size d_n [mm]")
     ax1.set_ylabel("φ_f [deg] (failure after ASTM D7181)")
     ax1.set_title("Friction angle at failure against size (cf. Fig. III.10b)")
