@@ -3,14 +3,14 @@
 * ``rockfill triaxial run [CONFIG.toml] [--out] [--resume] [--quick] [--deposit-cache] [--set section.field=value]``
   — one sample consolidated to σ_3 and sheared; the record, its lab indexes, the gradations;
 * ``rockfill triaxial study [--sizes 2.5,5,10] [--confining 300,600,1000,1500] [--no-crushable] [--no-rigid]
-  [--config CONFIG.toml] [--set section.field=value] [--quick] [--workers N] [--scheduler ADDR] [--out]``
-  — the tests per size and σ_3, with and without breakage, through the lab's triaxial analysis
-  and its size-effect fits.
+  [--seeds N] [--config CONFIG.toml] [--set section.field=value] [--quick] [--workers N] [--scheduler ADDR] [--out]``
+  — the tests per size and σ_3, with and without breakage, ``N`` realisations each, through the
+  lab's triaxial analysis and its size-effect fits.
 
 A bad config or option ends in one line naming the field (exit status 2). ``run`` writes
 ``curve.csv``, ``gradation.csv``, ``diameters.csv``, ``initial_diameters.csv``, ``events.csv``,
-``summary.json`` and the figure; ``study`` one folder per test, the indexes table, the size trends, the figures and
-``triaxial_study.html``.
+``summary.json`` and the figure; ``study`` one folder per test, the indexes table, the seed means, the
+breakage effect per pair of tests on one deposit, the size trends, the figures and ``triaxial_study.html``.
 """
 
 from __future__ import annotations
@@ -101,7 +101,8 @@ def run(config: Annotated[Optional[Path], typer.Argument(
         f"{s['n_initial']} → {s['n_final']} spheres ({s['broken_total']} broken, B_r = {s['relative_breakage']:.3f}): "
         f"failure ({s['failure_criterion']}) at ε_a = {s['failure_axial_strain'] * 100:.2f} %, "
         f"q_f = {s['failure_deviator'] / 1e3:.1f} kPa, φ_f = {s['friction_angle_deg']:.1f}°, "
-        f"E_1 = {s['secant_modulus'] / 1e6:.1f} MPa; {s['steps']} steps in {s['wall_time']:.1f} s\n"
+        f"E_1 = {s['secant_modulus'] / 1e6:.1f} MPa; consolidated to e = {s['e_start']:.3f}, bulk q6 = "
+        f"{s['q6_start']:.2f}; {s['steps']} steps in {s['wall_time']:.1f} s\n"
         f"[green]wrote[/green] {len(files)} files to {d}")
 
 
@@ -114,6 +115,8 @@ def study(out: Annotated[Path, typer.Option("--out", "-o", help="Output folder (
           confining: Annotated[str, typer.Option(help="Confining stresses σ_3 [kPa].")] = "300,600,1000,1500",
           crushable: Annotated[bool, typer.Option(help="Run each test with breakage.")] = True,
           rigid: Annotated[bool, typer.Option(help="Run each test without breakage too.")] = True,
+          seeds: Annotated[int, typer.Option(help="Realisations per case: seeds sample.seed, sample.seed+1, ... "
+                                                  "(means and std in the tables).")] = 1,
           quick: Annotated[bool, typer.Option(help="250 balls to 4 % axial strain (a smoke run).")] = False,
           workers: Annotated[Optional[int], typer.Option(help="Local worker processes (default: all cores).")] = None,
           scheduler: Annotated[Optional[str], typer.Option(help="Dask scheduler address tcp://…, or 'serial'.")]
@@ -127,6 +130,8 @@ def study(out: Annotated[Path, typer.Option("--out", "-o", help="Output folder (
     from rockfill.experiments.triaxial_study import run_triaxial_study
     from rockfill.report.output import print_table
 
+    if seeds < 1:
+        raise InputError("must be >= 1", field="--seeds", value=seeds)
     if workers is not None and workers < 1:
         raise InputError("must be >= 1", field="--workers", value=workers)
     flags = tuple(f for f, on in ((True, crushable), (False, rigid)) if on)
@@ -136,7 +141,8 @@ def study(out: Annotated[Path, typer.Option("--out", "-o", help="Output folder (
     cfg = _load(config, set_, quick)
     res = run_triaxial_study(cfg, out_dir=out, sizes=_numbers(sizes, "--sizes", 1e-3),
                              confining=_numbers(confining, "--confining", 1e3),
-                             breakage=flags, quick=False, scheduler=scheduler,
+                             breakage=flags, seeds=range(cfg.sample.seed, cfg.sample.seed + seeds),
+                             quick=False, scheduler=scheduler,
                              n_workers=workers, progress=not quiet)
     con = Console()
     print_table(res.indexes, title="virtual triaxial tests: the lab's indexes", console=con)

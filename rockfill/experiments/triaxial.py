@@ -44,7 +44,7 @@ from rockfill.breakage.processor import BreakageProcessor, BreakageSettings, unb
 from rockfill.breakage.replacement import comminution_limit
 from rockfill.config import config_changes, json_digest
 from rockfill.dem import HertzMindlinLaw, Material, Scene, Servo, load_checkpoint, plane, save_checkpoint
-from rockfill.dem.measure import void_ratio_box
+from rockfill.dem.measure import local_bond_orders, void_ratio_box
 from rockfill.dem.measure.interactions import count_scene_contacts
 from rockfill.dem.portable import cube, dot3
 from rockfill.dem.resize import set_material
@@ -86,7 +86,9 @@ class TriaxialResult:
         platen still; NaN where nothing broke), ``sigma_3_after_breakage`` (the sides' mean
         stress then) [Pa],
         ``e``, ``height``, ``width_x``, ``width_y`` [m], ``n_particles``, ``mass`` [kg],
-        ``solid_volume`` [m³], ``mean_cn``, ``broken`` (at that reading), ``broken_total``,
+        ``solid_volume`` [m³], ``mean_cn``, ``q6`` and ``q6_averaged`` (the bulk's bond order,
+        :meth:`TriaxialTest.bulk_bond_order`: a random packing about 0.42 and 0.20, FCC 0.575;
+        NaN for a box too small to have a bulk), ``broken`` (at that reading), ``broken_total``,
         ``waves``, ``steps``, ``sim_time``, ``wall_time`` [s], ``dt`` [s], ``d_min`` [m],
         ``unbalanced``, ``settled`` (False where a balance ran out of ``loading.max_hold_time``,
         before the reading or after its breakage), and the steps and wall times [s] by phase:
@@ -140,6 +142,8 @@ class TriaxialResult:
                     failure_stress_ratio=ix.failure_stress_ratio, secant_modulus=ix.secant_modulus,
                     bulk_modulus=ix.bulk_modulus, dilatancy_stress_ratio=ix.dilatancy_stress_ratio,
                     e_start=float(c["e"].iloc[0]), e_end=float(c["e"].iloc[-1]),
+                    # older results have no bond order
+                    q6_start=float(c["q6"].iloc[0]) if "q6" in c else float("nan"),
                     width=float(c["width_x"].iloc[0]), height=float(c["height"].iloc[0]),
                     steps=int(c["steps"].sum()), wall_time=float(c["wall_time"].sum()),
                     all_settled=bool(c["settled"].all()))
@@ -227,6 +231,33 @@ class TriaxialTest:
         sx = 0.5 * (self._push(X_LOW) + self._push(X_HIGH)) / (h * wy)
         sy = 0.5 * (self._push(Y_LOW) + self._push(Y_HIGH)) / (h * wx)
         return dict(sigma_1=self._push(TOP) / (wx * wy), sigma_x=sx, sigma_y=sy, sigma_3=0.5 * (sx + sy))
+
+    def bond_order(self) -> tuple[np.ndarray, np.ndarray]:
+        """Steinhardt's local q6 and Lechner–Dellago's q̄6 of every sphere
+        (:func:`rockfill.dem.measure.local_bond_orders`, neighbours within 1.2 (R_i + R_j))."""
+        p = self.scene.particles
+        return local_bond_orders(p.pos, p.radius)
+
+    def bulk_bond_order(self, orders=None) -> tuple[float, float]:
+        """Mean q6 and q̄6 of the bulk: the spheres whose centres lie more than 3.4 R_max from
+        every wall. Their shell of 1.2 (R_i + R_j) ≈ 2.4 R then lies where other centres can be
+        (no closer than R to a wall): the wall layers, which lack part of it, read higher. q̄6
+        also reads the neighbours' shells, some of which touch a wall: a small bias left, since
+        a margin for it (5.8 R) would leave no bulk in a box six balls wide. NaN below 10 such
+        spheres (a box under about six balls wide). 500 balls of 10 mm consolidated to 300 kPa
+        read 0.42 and 0.20; the same deposit pressed frictionless to 1.5 MPa (``seating_stress
+        = 1.5e6``), which orders it, 0.51 and 0.48 at e = 0.53; FCC 0.575 in both.
+        ``orders``: the pair of :meth:`bond_order`, if already computed."""
+        p = self.scene.particles
+        w = self.scene.wall_arrays
+        gap = 3.4 * float(p.radius.max())
+        # signed distance of every centre from every wall, along its normal (into the sample)
+        dist = np.einsum("wpk,wk->wp", p.pos[None, :, :] - w.point[:, None, :], w.axis)
+        inside = np.all(dist > gap, axis=0)
+        if inside.sum() < 10:
+            return float("nan"), float("nan")
+        q, q_avg = self.bond_order() if orders is None else orders
+        return float(np.nanmean(q[inside])), float(np.nanmean(q_avg[inside]))
 
     def void_ratio(self) -> float:
         p = self.scene.particles
@@ -423,12 +454,14 @@ class TriaxialTest:
         if k == 0:
             self._h0, self._v0 = h, vol
         cn = count_scene_contacts(s, include_walls=True)
+        q6, q6_avg = self.bulk_bond_order()
         rows["curve"].append(dict(reading=k, eps_target=eps_target, eps_a=(self._h0 - h) / self._h0,
                                   eps_v=(self._v0 - vol) / self._v0, q=st["sigma_1"] - st["sigma_3"],
                                   p=(st["sigma_1"] + 2.0 * st["sigma_3"]) / 3.0, **st, e=self.void_ratio(),
                                   height=h, width_x=wx, width_y=wy, n_particles=p.n, mass=float(true_mass.sum()),
                                   solid_volume=float(4.0 / 3.0 * math.pi * cube(p.radius).sum()),
-                                  mean_cn=float(cn.mean()), d_min=float(d.min()), dt=float(s.dt),
+                                  mean_cn=float(cn.mean()), q6=q6, q6_averaged=q6_avg, d_min=float(d.min()),
+                                  dt=float(s.dt),
                                   unbalanced=unbalanced_force_ratio(s), sim_time=s.time, **extra))
         eps = rows["curve"][-1]["eps_a"]
         rows["gradation"] += [dict(reading=k, eps_a=eps, size=r["size"], passing_mass=r["passing_mass"],
@@ -456,7 +489,8 @@ class TriaxialTest:
             walls.append(plane_surface(centre, w.axis[j], size if j in SIDES else 1.05 * max(self.widths())))
         gen = self.processor.generations() if self.processor else np.zeros(p.n, np.int64)
         self._vtk_writer.write(s.time, p.pos, p.radius, velocities=p.vel,
-                               fields=dict(generation=gen, strength=p.strength), walls=walls)
+                               fields=dict(generation=gen, strength=p.strength, q6=self.bond_order()[0]),
+                               walls=walls)
 
     # ------------------------------------------------------------------ run
     def run(self, *, checkpoint=None, resume: bool = False, progress=None, max_readings: int | None = None,

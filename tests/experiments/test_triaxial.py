@@ -84,6 +84,30 @@ def test_the_processor_pauses_the_loading_walls_only():
         BreakageProcessor(s, law, loading_walls=(3,))
 
 
+def test_the_bulk_order_of_a_crystal_and_of_the_sample(rigid):
+    # an FCC block of 1 mm balls in the six walls of the test: the bulk reads FCC's q6 exactly,
+    # although the wall layers, which lack half their shell, read otherwise
+    a = 1e-3 * math.sqrt(2.0)
+    n = 7
+    idx = np.array([(i, j, k) for i in range(n) for j in range(n) for k in range(n)], float)
+    basis = np.array([[0, 0, 0], [.5, .5, 0], [.5, 0, .5], [0, .5, .5]])
+    pos = (idx[:, None, :] + basis[None]).reshape(-1, 3) * a
+    lo, hi = pos.min(0) - 0.5e-3, pos.max(0) + 0.5e-3
+    s = Scene([Material(1e9, 0.25, 2500.0, 0.3)], HertzMindlinLaw())
+    s.add_spheres(pos, np.full(len(pos), 0.5e-3))
+    for point, normal in (((0, 0, lo[2]), (0, 0, 1)), ((lo[0], 0, 0), (1, 0, 0)), ((hi[0], 0, 0), (-1, 0, 0)),
+                          ((0, lo[1], 0), (0, 1, 0)), ((0, hi[1], 0), (0, -1, 0)), ((0, 0, hi[2]), (0, 0, -1))):
+        s.add_wall(plane(point, normal))
+    t = TriaxialTest(_small())
+    t.scene = s
+    q6, q6_avg = t.bulk_bond_order()
+    assert q6 == pytest.approx(0.574524, rel=1e-5)
+    assert np.nanmax(np.abs(t.bond_order()[0] - 0.574524)) > 0.1
+    # a box four balls wide has no bulk: every sphere is within 3.4 R_max of a wall
+    c = rigid[1].curve
+    assert c["q6"].isna().all() and c["q6_averaged"].isna().all()
+
+
 def test_consolidation_is_isotropic_and_the_shear_holds_sigma_3(rigid):
     cfg, res = rigid
     c = res.curve

@@ -37,6 +37,7 @@ Modules
 - :mod:`.walls`: :func:`sum_wall_forces`;
 - :mod:`.voids`: solid volumes in a box or a cylinder, void ratios;
 - :mod:`.groups`: the loads on a group of spheres taken as one body (an agglomerate), Eq. V.1;
+- :mod:`.order`: Steinhardt's local bond order q_l (a random packing or a crystal);
 - :mod:`.interactions`: a scene's contacts, bonds and walls in this convention, and the
   scene entry points (stress, CN, strong contacts, F_max/d²) that count bonds by default;
 - :mod:`._validate`: the input checks they share.
@@ -58,11 +59,14 @@ from rockfill.dem.measure.interactions import (
     BOND, CONTACT, WALL, Interactions, all_interactions, compute_scene_max_force_stress, compute_scene_stress,
     count_scene_contacts, count_scene_strong_contacts, gather_interactions)
 from rockfill.dem.measure.groups import GroupLoads, compute_group_loads, compute_scene_group_loads
+from rockfill.dem.measure.order import local_bond_order, local_bond_orders
 
 __all__ = [
     "GroupLoads",
     "compute_group_loads",
     "compute_scene_group_loads",
+    "local_bond_order",
+    "local_bond_orders",
     "StressInvariants",
     "ParticleStress",
     "normal_force_magnitudes",
