@@ -1,5 +1,5 @@
-"""``rockfill triaxial``: a small run writes its files, a study of two sizes (rigid particles) goes through
-the lab's triaxial analysis and reads its tests back, and bad input gets one line."""
+"""``rockfill triaxial``: a small run writes its files, a study of two sizes and two seeds (rigid particles)
+goes through the lab's triaxial analysis and reads its tests back, and bad input gets one line."""
 
 import json
 
@@ -34,21 +34,32 @@ def test_run_writes_its_files(tmp_path, capsys):
     assert len(list((out / "vtk").glob("*.vtu"))) >= 2
 
 
-def test_study_of_two_sizes_through_the_lab_analysis(tmp_path, capsys):
+def test_study_of_two_sizes_and_two_seeds_through_the_lab_analysis(tmp_path, capsys):
     out = tmp_path / "study"
-    args = ["triaxial", "study", "--sizes", "5,10", "--confining", "300", "--no-crushable", "--scheduler", "serial",
-            "--out", str(out), "--quiet", *SMALL]
+    args = ["triaxial", "study", "--sizes", "5,10", "--confining", "300", "--no-crushable", "--seeds", "2",
+            "--scheduler", "serial", "--out", str(out), "--quiet", *SMALL]
     assert main(args) == 0
     ix = pd.read_csv(out / "triaxial_indexes.csv")
-    assert sorted(ix["nominal_diameter [mm]"]) == [5, 10]
+    assert sorted(zip(ix["nominal_diameter [mm]"], ix["seed"])) == [(5, 1), (5, 2), (10, 1), (10, 2)]
+    # each seed its own deposit
+    assert ix.groupby("nominal_diameter [mm]")["friction_angle [deg]"].nunique().eq(2).all()
     tr = pd.read_csv(out / "triaxial_size_trends.csv")
     phi = tr[tr["index"] == "friction_angle"].iloc[0]
-    # the lab's size line through the two tests' φ_f
+    # the lab's size line through the four tests' φ_f
     d, f = ix["nominal_diameter [mm]"].to_numpy(), ix["friction_angle [deg]"].to_numpy()
-    assert phi["slope [deg/mm]"] == pytest.approx((f[1] - f[0]) / (d[1] - d[0]), rel=1e-4)
+    assert phi["slope [deg/mm]"] == pytest.approx(np.polyfit(d, f, 1)[0], rel=1e-4)
+    means = pd.read_csv(out / "triaxial_seed_means.csv").set_index("nominal_diameter [mm]")
+    for size, g in ix.groupby("nominal_diameter [mm]"):
+        assert means.loc[size, "seeds"] == 2
+        angles = g["friction_angle [deg]"]
+        assert means.loc[size, "friction_angle [deg] mean"] == pytest.approx(angles.mean(), rel=1e-5)
+        # the std of the table's 6-digit angles
+        assert means.loc[size, "friction_angle [deg] std"] == pytest.approx(angles.std(), abs=1e-3)
     for name in ("fig_size_effect.png", "fig_curves_s3_300kPa.png", "triaxial_study.html"):
         assert (out / name).exists(), name
-    # run again: both tests read back from their folders, the same table
+    # rigid only: nothing to pair
+    assert not (out / "triaxial_breakage_effect.csv").exists()
+    # run again: the tests read back from their folders, the same table
     assert main(args) == 0
     pd.testing.assert_frame_equal(pd.read_csv(out / "triaxial_indexes.csv"), ix)
     assert np.all(pd.read_csv(out / "triaxial_runs.csv")["how"] == "reused")
@@ -60,6 +71,7 @@ def test_study_of_two_sizes_through_the_lab_analysis(tmp_path, capsys):
     (["triaxial", "study", "--confining", "300,abc"], "--confining"),
     (["triaxial", "study", "--sizes", "-5"], "--sizes"),
     (["triaxial", "study", "--no-crushable", "--no-rigid"], "nothing to run"),
+    (["triaxial", "study", "--seeds", "0"], "--seeds"),
 ])
 def test_bad_input_gets_one_line(args, said, capsys):
     assert main(args) == 2
