@@ -6,6 +6,7 @@
     python validation/oedometer_thesis.py --params --reuse dn2.5mm=DIR   # Table V.4 cases 2-12 (hours)
     python validation/oedometer_thesis.py --stiffness    # + d_n = 2.5 mm at the 10 mm sample's σ/E
     python validation/oedometer_thesis.py --seeds 2,3,4 --workers 2   # + three more realisations, mean checks
+    python validation/oedometer_thesis.py --sizes --seeds 2,3 --workers 2   # + every size over three seeds
     python validation/oedometer_thesis.py --reuse dn2.5mm=/tmp/full --reuse dn2.5mm_nobreak=/tmp/nb
                                          # checks of finished runs (folders written by
                                          # OedometerResult.write: benchmark --out, studies)
@@ -26,7 +27,8 @@ part (Eq. V.19, Fig. V.13b: from the most numerous fragment class up to the smal
 size, :func:`rockfill.lab.fractal.developed_size_range`; the fit over 0.1–0.8 d_n is printed
 too); yield order
 2.5 > 5 > 10 mm with no-breakage NCLs close (Fig. V.16); q_CN keeps more large particles (by mass, in the initial size range) than
-q_oct and σ_Fm (Fig. V.18a); with --seeds, yield, slope and D averaged over the realisations.
+q_oct and σ_Fm (Fig. V.18a); with --seeds, yield, slope and D averaged over the realisations
+(of every size with --sizes: runs ``dn5mm_seed2``, ``dn10mm_seed3``, …; yield order on the means).
 Prints one line per check (PASS / FAIL / NOT RUN) and writes the
 tables and figures under --out.
 """
@@ -173,23 +175,29 @@ def parse_reuse(items) -> dict:
     return out
 
 
-def seed_checks(reference, base, a, out, reuse):
-    """The d_n = 2.5 mm run over several seeds: each realisation's figures, and checks of their mean.
+def seed_checks(reference, base, dn, a, out, reuse, overrides):
+    """One sample size over several seeds: each realisation's figures, and checks of their mean.
 
-    One realisation's yield lies near the 0.3 bound (0.22-0.33 over five seeds and two CPUs),
-    so a single run passes or fails it by chance; the thesis shows one run per case.
+    One realisation's yield or slope may lie near its bound (2.5 mm: yield 0.22-0.33 over five
+    seeds and two CPUs; 10 mm: slope 0.377 in seed 1), so a single run passes or fails it by
+    chance; the thesis shows one run per case. ``overrides``: the reference run's, which every
+    realisation shares but for the seed. Returns the mean yield stress [Pa] (NaN if a run
+    has none), for the order of the sizes.
     """
     from rockfill.experiments.oedometer_studies import realisation_table
 
     seed0 = base.sample.seed
     extra = [k for k in dict.fromkeys(a.seeds) if k != seed0]
-    runs = run_or_reuse({f"dn2.5mm_seed{k}": {"sample.seed": k, "loading.final_stress": a.final} for k in extra},
+    tag = f"dn{dn:g}mm"
+    runs = run_or_reuse({f"{tag}_seed{k}": overrides | {"sample.seed": k} for k in extra},
                         base, out_dir=out / "seeds", quick=a.quick, reuse=reuse, workers=a.workers)
-    runs = {f"dn2.5mm (seed {seed0})": reference} | runs
-    tab = realisation_table(runs, TABLE_V2[2.5].characteristic_stress, float(TABLE_V2[2.5].grading[0]))
+    runs = {f"{tag} (seed {seed0})": reference} | runs
+    tab = realisation_table(runs, TABLE_V2[dn].characteristic_stress, float(TABLE_V2[dn].grading[0]))
+    print(f"--- d_n = {dn:g} mm, {len(tab)} realisations")
     print(tab.to_string(float_format=lambda v: f"{v:.4g}"))
     out.mkdir(parents=True, exist_ok=True)
-    tab.to_csv(out / "realisations.csv")
+    # the 2.5 mm table keeps the name it had before the sizes got seeds
+    tab.to_csv(out / ("realisations.csv" if dn == 2.5 else f"realisations_{tag}.csv"))
     n = len(tab)
     for col, label, ok in (("yield_ratio", "yield σ_y/σ_0 in 0.1–0.3", lambda v: 0.1 <= v <= 0.3),
                            ("slope", "post-yield slope 0.54 ± 0.15", lambda v: abs(v - 0.54) <= 0.15),
@@ -197,11 +205,12 @@ def seed_checks(reference, base, a, out, reuse):
         v = tab[col].to_numpy(float)
         good = v[np.isfinite(v)]
         if good.size < n:
-            line(f"{label}, mean of {n} realisations", None, f"missing in {n - good.size} run(s)")
+            line(f"{label} (d_n={dn:g} mm), mean of {n} realisations", None, f"missing in {n - good.size} run(s)")
             continue
-        line(f"{label}, mean of {n} realisations", ok(good.mean()),
+        line(f"{label} (d_n={dn:g} mm), mean of {n} realisations", ok(good.mean()),
              f"{good.mean():.3f} ± {good.std(ddof=1) if n > 1 else 0.0:.3f} (range {good.min():.3f}–{good.max():.3f}; "
              f"{sum(ok(x) for x in good)} of {n} pass alone)")
+    return float(tab["yield_stress"].mean(skipna=False))
 
 
 def params_checks(reference, base, a, out, reuse):
@@ -294,7 +303,8 @@ def main(argv=None):
                          "INFO lines")
     ap.add_argument("--seeds", type=lambda t: [int(x) for x in t.split(",") if x.strip()], default=[],
                     help="more realisations of the d_n = 2.5 mm run, e.g. 2,3,4 (the reference is the config's "
-                         "seed, 1): prints each one's yield, slope and D and checks their mean")
+                         "seed, 1): prints each one's yield, slope and D and checks their mean; with --sizes "
+                         "the 5 and 10 mm runs get the same seeds, and the yield order is checked on the means")
     ap.add_argument("--workers", type=int, default=1,
                     help="runs side by side, one per local process (each on one thread)")
     ap.add_argument("--out", default="validation_out/oedometer")
@@ -321,7 +331,7 @@ def main(argv=None):
     line("breakage lowers e at the last common stress", bool(e_b < e_nb),
          f"e = {e_b:.3f} vs {e_nb:.3f} without breakage at {s_end / 1e6:.2f} MPa")
     if a.seeds:
-        seed_checks(r, base, a, out, reuse)
+        sy_mean = [seed_checks(r, base, 2.5, a, out, reuse, {"loading.final_stress": a.final})]
     else:
         line("mean over realisations (d_n = 2.5 mm)", None, "run with --seeds 2,3,4")
     if a.sizes:
@@ -340,10 +350,17 @@ def main(argv=None):
                 nbd = rs[f"dn{dn:g}mm_nobreak"].curve
                 print(f"--- d_n = {dn:g} mm (to {fin / 1e6:.2f} MPa)")
                 checks = ncl_checks(rs[f"dn{dn:g}mm"], dn)
+                if a.seeds:
+                    sy_mean.append(seed_checks(rs[f"dn{dn:g}mm"], size_config(dn), dn, a, out / "sizes", reuse,
+                                               {"loading.final_stress": fin} | inc))
             nbc.append(nbd)
             sy.append(checks.get("sigma_y", float("nan")))
         ok = None if np.isnan(sy).any() else bool(sy[0] > sy[1] > sy[2])
         line("yield order 2.5 > 5 > 10 mm", ok, [f"{s / 1e6:.2f} MPa" for s in sy])
+        if a.seeds:
+            ok = None if np.isnan(sy_mean).any() else bool(sy_mean[0] > sy_mean[1] > sy_mean[2])
+            line(f"yield order 2.5 > 5 > 10 mm, means of {len(set(a.seeds) | {base.sample.seed})} realisations", ok,
+                 [f"{s / 1e6:.2f} MPa" for s in sy_mean])
         top = min(float(cc["sigma_v"].iloc[-1]) for cc in nbc)
         spread = nobreak_spread(nbc, np.geomspace(1e6, top, 4))
         line("no-breakage NCLs almost coincide (e within 5 % from 1 MPa on)", spread < 0.05, f"max spread {spread:.1%}")
