@@ -4,7 +4,7 @@
     python validation/oedometer_thesis.py                # d_n = 2.5 mm, 600 balls, to 16 MPa
     python validation/oedometer_thesis.py --sizes --criteria   # + three sizes, + five criteria (hours)
     python validation/oedometer_thesis.py --params --reuse dn2.5mm=DIR   # Table V.4 cases 2-12 (hours)
-    python validation/oedometer_thesis.py --stiffness    # + d_n = 2.5 mm at the 10 mm sample's σ/E
+    python validation/oedometer_thesis.py --stiffness    # + 2.5 mm at the 10 mm's σ_0/E, and 10 mm at the 2.5 mm's
     python validation/oedometer_thesis.py --seeds 2,3,4 --workers 2   # + three more realisations, mean checks
     python validation/oedometer_thesis.py --sizes --seeds 2,3 --workers 2   # + every size over three seeds
     python validation/oedometer_thesis.py --reuse dn2.5mm=/tmp/full --reuse dn2.5mm_nobreak=/tmp/nb
@@ -128,19 +128,29 @@ def nobreak_spread(curves, stresses):
     return worst
 
 
-def stiffness_scaled(base, dn_like=10.0):
-    """Overrides of the d_n = 2.5 mm run that give it the σ/E of the ``dn_like`` sample.
+def stiffness_scaled(base, dn=2.5, dn_like=10.0):
+    """Overrides of the ``dn`` sample's run that give it the σ_0/E of the ``dn_like`` sample.
 
     Table V.2 scales q_s and σ_0 with size while Table V.3 keeps one E = 1.1 GPa, so at the
     same σ_v/σ_0 a Hertz contact of the small sample overlaps more (δ/d ∝ (σ/E)^(2/3)). E is
-    multiplied by σ_0(2.5)/σ_0(dn_like) and the expansion time divided by the root of that
+    multiplied by σ_0(dn)/σ_0(dn_like) and the expansion time divided by the root of that
     factor (the same growth over a ball's P-wave transit); both rounded to 3 digits, so the
-    run is E = 3.94 GPa, expansion 2.63 µs for dn_like = 10.
+    2.5 mm run at the 10 mm's σ_0/E has E = 3.94 GPa, expansion 2.63 µs, and the 10 mm run at
+    the 2.5 mm's E = 0.307 GPa, expansion 41.4 µs.
     """
-    k = TABLE_V2[2.5].characteristic_stress / TABLE_V2[dn_like].characteristic_stress
+    k = TABLE_V2[dn].characteristic_stress / TABLE_V2[dn_like].characteristic_stress
     young = float(f"{base.material.young * k:.3g}")
     t_exp = float(f"{base.breakage.expansion_time / math.sqrt(k):.3g}")
     return {"material.young": young, "breakage.expansion_time": t_exp}
+
+
+def normalised_e_gap(a, b, dn_a, dn_b):
+    """Largest |e_a − e_b| / e_a over the σ_v/σ_0 range both runs' loaded steps cover (σ_0 of Table V.2)."""
+    x = [np.log(c["sigma_v"][c["level"] > 0] / TABLE_V2[d].characteristic_stress) for c, d in ((a, dn_a), (b, dn_b))]
+    e = [c["e"][c["level"] > 0] for c in (a, b)]
+    grid = np.linspace(max(x[0].iloc[0], x[1].iloc[0]), min(x[0].iloc[-1], x[1].iloc[-1]), 50)
+    ea, eb = (np.interp(grid, xi, ei) for xi, ei in zip(x, e))
+    return float(np.max(np.abs(ea - eb) / ea))
 
 
 def run_or_reuse(variants, base, *, out_dir, quick, reuse, workers=1):
@@ -298,9 +308,11 @@ def main(argv=None):
     ap.add_argument("--criteria-particles", type=int, default=5000,
                     help="--criteria: stop each criterion's run at this particle count (or at --final)")
     ap.add_argument("--stiffness", action="store_true",
-                    help="diagnostic: d_n = 2.5 mm again with E x σ_0(2.5)/σ_0(10) = 3.94 GPa, the σ/E of the "
-                         "10 mm sample, to the reference run's particle count; prints its yield, slope and D as "
-                         "INFO lines")
+                    help="diagnostics: d_n = 2.5 mm again with E x σ_0(2.5)/σ_0(10) = 3.94 GPa, the σ/E of the "
+                         "10 mm sample, to the reference run's particle count, and d_n = 10 mm with E x "
+                         "σ_0(10)/σ_0(2.5) = 0.307 GPa to the reference's σ_v/σ_0 (minutes: few particles break); "
+                         "prints their yield, slope and D, and the 10 mm's e against σ_v/σ_0 beside the reference's, "
+                         "as INFO lines")
     ap.add_argument("--seeds", type=lambda t: [int(x) for x in t.split(",") if x.strip()], default=[],
                     help="more realisations of the d_n = 2.5 mm run, e.g. 2,3,4 (the reference is the config's "
                          "seed, 1): prints each one's yield, slope and D and checks their mean; with --sizes "
@@ -404,10 +416,13 @@ def main(argv=None):
     else:
         line("criteria comparison", None, "run with --criteria")
     if a.stiffness:
-        # a diagnostic, not a thesis check: is the small sample's low D the single Young's
-        # modulus of Table V.3? Stopped at the reference run's particle count, so that both
+        # diagnostics, not thesis checks: are the small sample's low D and the large sample's
+        # low slope the single Young's modulus of Table V.3? (1) d_n = 2.5 mm at the 10 mm
+        # sample's σ_0/E, stopped at the reference run's particle count, so that both
         # gradations hold the same number of particles (the stiffer sample gets there at a
-        # lower stress)
+        # lower stress); (2) d_n = 10 mm at the 2.5 mm sample's σ_0/E, to the reference's
+        # σ_v/σ_0: if σ_0/E is all that tells the sizes apart, it repeats the reference's
+        # curve against σ_v/σ_0, particle count, slope and D
         over = stiffness_scaled(base) | {"loading.final_stress": a.final,
                                          "loading.max_particles": int(c["n_particles"].iloc[-1])}
         rs = run_or_reuse({"dn2.5mm_Escaled": over}, base, out_dir=out / "stiffness", quick=a.quick, reuse=reuse,
@@ -418,6 +433,18 @@ def main(argv=None):
               f"{int(cs['n_particles'].iloc[-1])} particles, {int(cs['broken_total'].iloc[-1])} breakages at "
               f"{cs['sigma_v'].iloc[-1] / 1e6:.2f} MPa")
         ncl_checks(rs, 2.5, info=True)
+        big = size_config(10.0)
+        inc = {"loading.increment": final_stress_for(10.0, QUICK["loading.increment"])} if a.quick else {}
+        over = stiffness_scaled(big, 10.0, 2.5) | {"loading.final_stress": final_stress_for(10.0, a.final)} | inc
+        rs = run_or_reuse({"dn10mm_Escaled": over}, big, out_dir=out / "stiffness", quick=a.quick, reuse=reuse,
+                          workers=a.workers)["dn10mm_Escaled"]
+        cs = rs.curve
+        print(f"--- d_n = 10 mm with E = {rs.config.material.young / 1e9:.3g} GPa (σ_0/E of d_n = 2.5 mm): "
+              f"{int(cs['n_particles'].iloc[-1])} particles (2.5 mm: {int(c['n_particles'].iloc[-1])}), "
+              f"{int(cs['broken_total'].iloc[-1])} breakages at {cs['sigma_v'].iloc[-1] / 1e6:.2f} MPa")
+        ncl_checks(rs, 10.0, info=True)
+        line("e against σ_v/σ_0, 10 mm at the 2.5 mm's σ_0/E vs the 2.5 mm reference", True,
+             f"largest gap {normalised_e_gap(c, cs, 2.5, 10.0):.1%}", info=True)
     if a.params:
         params_checks(r, base, a, out, reuse)
     else:
