@@ -27,7 +27,7 @@ from rockfill.dem.kernels import forces as KF
 from rockfill.dem.kernels.integrate import (LEAP_SCRATCH, chunked_kinetic, leap_stage, leapfrog, leapfrog_serial,
                                             move_walls, p_wave_step)
 from rockfill.dem.kernels.step import (BURST_NONFINITE, BURST_REBUILD, joining_rows, serial_bursts, drive_walls,
-                                       slab_bursts, slab_steps)
+                                       move_wall_radii, slab_bursts, slab_steps)
 from rockfill.dem.kernels.sync import aborted, new_sync
 from rockfill.dem.portable import cube
 from rockfill.dem.laws.linear import LinearLaw
@@ -35,7 +35,8 @@ from rockfill.dem.materials import Material, pack_materials
 from rockfill.dem.recorders import Recorder
 from rockfill.dem.state import ContactList, ContactView, Particles
 from rockfill.dem.timestep import p_wave_timestep
-from rockfill.dem.walls import DRIVE_COLUMNS, DRIVE_DAMP, DRIVE_SPEED, DRIVE_STIFF, DRIVE_VIB, Wall, WallArrays
+from rockfill.dem.walls import (DRIVE_COLUMNS, DRIVE_DAMP, DRIVE_RADIAL, DRIVE_RADIUS_REF, DRIVE_SPEED, DRIVE_STIFF,
+                                DRIVE_VIB, Wall, WallArrays)
 
 
 def _spread3(x):
@@ -376,7 +377,7 @@ class Scene:
         old = self.wall_arrays
         self.wall_arrays = WallArrays.of(self.walls)
         k = old.kind.shape[0]
-        for name in ("point", "velocity", "ref_point", "force", "drive"):
+        for name in ("point", "velocity", "ref_point", "force", "drive", "radius"):
             getattr(self.wall_arrays, name)[:k] = getattr(old, name)
         self._need_rebuild = True
         if wall.load is not None:
@@ -544,6 +545,7 @@ class Scene:
         self._ref_pos = p.pos.copy()
         self._make_sum_order()
         w.ref_point[:] = w.point
+        w.drive[:, DRIVE_RADIUS_REF] = w.radius
         self._need_rebuild = False
 
     def _make_sum_order(self):
@@ -645,7 +647,9 @@ class Scene:
         if not any(wall.drive_flags() for wall in self.walls):
             return _NO_SERVO
         on = np.array([wall.drive_flags() for wall in self.walls], np.uint8)
-        target = np.array([wall.servo.target_stress * wall.area() if wall.servo else 0.0 for wall in self.walls])
+        radius = self.wall_arrays.radius
+        target = np.array([wall.servo.target_stress * wall.area(float(radius[k])) if wall.servo else 0.0
+                           for k, wall in enumerate(self.walls)])
         vmax = np.array([wall.servo.max_speed if wall.servo else 0.0 for wall in self.walls])
         gain = np.array([wall.servo.gain if wall.servo else 0.0 for wall in self.walls])
         return (on, target, vmax, gain, self.wall_arrays.drive)
@@ -725,12 +729,15 @@ class Scene:
         return b
 
     def _servo(self, dt):
+        """The driven walls' speeds for the next step; returns the drive flags (empty without any)."""
         on, target, vmax, gain, drive = self._servo_arrays()
         if on.shape[0]:
             w = self.wall_arrays
             # the time at the start of the next step, as the bursts pass it
+            wc = self.wall_pairs
             drive_walls(w.axis, w.velocity, w.force, self._wall_stiffness(), on, target, vmax, gain, drive, dt,
-                        self.time + dt)
+                        self.time + dt, wc.j, wc.real, wc.fn)
+        return on
 
     def _one_step(self, keep=True):
         """One step; ``keep=False`` leaves the contacts' ``fn``, ``cpoint``, ``force`` unwritten (see :meth:`run`)."""
@@ -750,9 +757,11 @@ class Scene:
             step(p.pos, p.vel, p.angvel, p.orient, p.force, p.torque, p.ext_force, p.mass, p.inertia, p.fixed,
                  self.gravity, self.damping, dt, self._ref_pos, self.track_orientation, integ, self._stage)
         # the wall speeds for the next step, from this step's wall forces (the leapfrog reads neither)
-        self._servo(dt)
+        on = self._servo(dt)
         # one kernel instead of five small NumPy temporaries (a few µs a step on small scenes)
         dw = move_walls(w.point, w.velocity, w.ref_point, dt) if w.kind.shape[0] else 0.0
+        if on.shape[0] and np.any(on & DRIVE_RADIAL):
+            dw = max(dw, move_wall_radii(on, w.radius, w.drive, dt))
         self.step_count += 1
         self.time += dt
         if integ[2] > 0:

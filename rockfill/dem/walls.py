@@ -169,12 +169,15 @@ class Vibration:
 #: columns of :attr:`WallArrays.drive`: the dead load's force and mass, the vibration's
 #: amplitude, ω, φ₀ and start, then state: the loaded body's speed along the normal and the
 #: vibration's speed of the current step (both [m/s], along the normal); then the dead load's damping
-#: and the largest ``dt² k_w / M`` its body met (above 1 its explicit integration is unstable)
+#: and the largest ``dt² k_w / M`` its body met (above 1 its explicit integration is unstable);
+#: then a servo cylinder's state: the summed normal push of its contacts [N], the rate of its
+#: radius [m/s] and its radius at the last contact-list rebuild [m]
 (DRIVE_FORCE, DRIVE_MASS, DRIVE_AMP, DRIVE_OMEGA, DRIVE_PHASE, DRIVE_START, DRIVE_SPEED, DRIVE_VIB, DRIVE_DAMP,
- DRIVE_STIFF) = range(10)
-DRIVE_COLUMNS = 10
-#: flags of the drive kernel's per-wall ``on`` array
-DRIVE_SERVO, DRIVE_LOAD, DRIVE_VIBRATION = 1, 2, 4
+ DRIVE_STIFF, DRIVE_PUSH, DRIVE_RADIAL_SPEED, DRIVE_RADIUS_REF) = range(13)
+DRIVE_COLUMNS = 13
+#: flags of the drive kernel's per-wall ``on`` array (``DRIVE_RADIAL``: a cylinder whose servo
+#: drives its radius)
+DRIVE_SERVO, DRIVE_LOAD, DRIVE_VIBRATION, DRIVE_RADIAL = 1, 2, 4, 8
 
 
 @dataclass
@@ -204,15 +207,24 @@ class Wall:
 
     def drive_flags(self) -> int:
         """The drive kernel's flags for this wall (0: it moves at its set velocity)."""
+        if self.kind == CYLINDER:
+            return DRIVE_RADIAL if self.servo is not None else 0
         return ((DRIVE_SERVO if self.servo is not None else 0) | (DRIVE_LOAD if self.load is not None else 0)
                 | (DRIVE_VIBRATION if self.vibration is not None else 0))
 
-    def area(self) -> float:
+    def area(self, radius: float | None = None) -> float:
+        """The servo's loaded area [m²]: its own, a disc's ``π R²``, a finite cylinder's ``2π R L``.
+
+        ``radius``: a servo cylinder's radius of the moment (``WallArrays.radius``; default the built one).
+        """
         if self.servo is not None and self.servo.area is not None:
             return self.servo.area
         if self.kind == DISC:
             return math.pi * self.radius ** 2
-        raise InputError("a servo on a plane or cylinder needs an area", source=f"wall {self.name!r}", field="area")
+        if self.kind == CYLINDER and math.isfinite(self.length):
+            return 2.0 * math.pi * (self.radius if radius is None else radius) * self.length
+        raise InputError("a servo on a plane or an endless cylinder needs an area", source=f"wall {self.name!r}",
+                         field="area", value=None, allowed="Servo(area=...) in m²")
 
 
 def plane(point, normal, *, material=0, velocity=(0, 0, 0), servo=None, load=None, vibration=None,
@@ -234,15 +246,24 @@ def disc(center, normal, radius, *, material=0, velocity=(0, 0, 0), servo=None, 
                 load=load, vibration=vibration)
 
 
-def cylinder(base, axis, radius, length=math.inf, *, material=0, velocity=(0, 0, 0), name="") -> Wall:
-    """Cylinder of ``radius`` [m] from ``base`` along ``axis`` over ``length`` [m]; spheres inside."""
+def cylinder(base, axis, radius, length=math.inf, *, material=0, velocity=(0, 0, 0), servo=None, name="") -> Wall:
+    """Cylinder of ``radius`` [m] from ``base`` along ``axis`` over ``length`` [m]; spheres inside.
+
+    With a :class:`Servo` the radius is driven (a rigid stand-in for a triaxial test's membrane):
+    it shrinks or grows at ``dR/dt = −g (σ_target A − F_n)/(k_w dt)``, capped at the servo's
+    ``max_speed``, where ``F_n`` is the summed normal push of the spheres on the wall and ``A``
+    the servo's area (``2π R L`` of a finite cylinder, else ``Servo.area``, which the caller
+    keeps up to date as the radius and the loaded height change). The radius's rate is not
+    part of the contacts' relative velocity: a viscous normal damping of the law (off by
+    default) does not see it; at servo speeds against sphere speeds this is small.
+    """
     src = f"cylinder {name!r}"
     if not (isinstance(radius, (int, float)) and radius > 0 and math.isfinite(radius)):
         raise InputError("must be > 0", source=src, field="radius", value=radius)
     if not (isinstance(length, (int, float)) and length > 0):
         raise InputError("must be > 0", source=src, field="length", value=length)
     return Wall(CYLINDER, _point(base, src, "base"), _unit(axis, src, "axis"), float(radius), float(length),
-                material=int(material), velocity=_point(velocity, src, "velocity"), name=name)
+                material=int(material), velocity=_point(velocity, src, "velocity"), servo=servo, name=name)
 
 
 @dataclass
@@ -272,6 +293,7 @@ class WallArrays:
                 np.array([x.material for x in walls], np.int64).reshape(w),
                 np.zeros((w, 3)), np.zeros((w, 3)), np.zeros((w, DRIVE_COLUMNS)))
         a.ref_point[:] = a.point
+        a.drive[:, DRIVE_RADIUS_REF] = a.radius
         for k, x in enumerate(walls):
             a.set_drive(k, x)
         return a

@@ -69,7 +69,7 @@ def save_checkpoint(scene, path) -> Path:
     for k, v in scene.wall_pairs.arrays().items():
         arrays["w_" + k] = v
     wa = scene.wall_arrays
-    for k in ("point", "velocity", "ref_point", "force", "drive"):
+    for k in ("point", "velocity", "ref_point", "force", "drive", "radius"):
         arrays["wa_" + k] = getattr(wa, k)
     arrays["ref_pos"] = scene._ref_pos
     arrays["integ"] = scene._integ
@@ -139,8 +139,12 @@ def restore_state(scene, data, meta) -> None:
     scene.wall_pairs = ContactList(**{k: np.array(data["w_" + k]) for k in ContactList.__dataclass_fields__})
     scene.wall_arrays = WallArrays.of(scene.walls)
     # the drive's state (a loaded wall's speed, the vibration's step speed): not in older files
-    for k in ("point", "velocity", "ref_point", "force") + (("drive",) if "wa_drive" in data else ()):
+    for k in ("point", "velocity", "ref_point", "force") + (("radius",) if "wa_radius" in data else ()):
         getattr(scene.wall_arrays, k)[:] = data["wa_" + k]
+    if "wa_drive" in data:
+        # older files have fewer columns (no servo cylinder): the rest keep WallArrays.of's
+        d = np.asarray(data["wa_drive"])
+        scene.wall_arrays.drive[:, :d.shape[1]] = d
     for k, w in enumerate(scene.walls):
         w.point = scene.wall_arrays.point[k].copy()
         # a dead-load wall's speed is the drive's state; the others' without their vibration

@@ -46,7 +46,8 @@ from rockfill.dem.kernels.integrate import _damped, _leap_range_staged, leapfrog
 from rockfill.dem.kernels.sync import STOP, barrier, load_acquire, rendezvous, store_release
 # the drive's flags and its columns (WallArrays.drive): compile-time constants in the kernels
 from rockfill.dem.walls import (DRIVE_AMP, DRIVE_DAMP, DRIVE_FORCE, DRIVE_LOAD, DRIVE_MASS, DRIVE_OMEGA, DRIVE_PHASE,
-                                DRIVE_SERVO, DRIVE_SPEED, DRIVE_START, DRIVE_STIFF, DRIVE_VIB, DRIVE_VIBRATION)
+                                DRIVE_PUSH, DRIVE_RADIAL, DRIVE_RADIAL_SPEED, DRIVE_RADIUS_REF, DRIVE_SERVO,
+                                DRIVE_SPEED, DRIVE_START, DRIVE_STIFF, DRIVE_VIB, DRIVE_VIBRATION)
 
 
 @pkernel
@@ -174,12 +175,25 @@ def _drive_walls(wall_axis, wall_vel, wall_force, wall_k, servo, dt, time):
       ``drive[:, DRIVE_STIFF]`` keeps the largest ``dt² k_w / M`` met;
     - a vibration adds ``(u(τ) - u(τ - dt))/dt`` with ``u(τ) = A (sin(ωτ + φ₀) - sin φ₀)``,
       ``τ = time - start`` (``u = 0`` before the start), to either or to the wall's set
-      velocity: the wall stands at ``u(τ)`` after every step.
+      velocity: the wall stands at ``u(τ)`` after every step;
+    - a servo cylinder (``DRIVE_RADIAL``) drives its radius instead, by the same rule with
+      ``F_n`` its summed normal push (``drive[:, DRIVE_PUSH]``, :func:`_sum_radial_push`): the
+      rate ``dR/dt = −v`` goes to ``drive[:, DRIVE_RADIAL_SPEED]`` (:func:`_move_radii`).
     """
     on, target, vmax, gain, drive = servo
     for k in range(on.shape[0]):
         flags = on[k]
         if flags == 0:
+            continue
+        if flags & DRIVE_RADIAL:
+            err = target[k] - drive[k, DRIVE_PUSH]
+            kw = wall_k[k]
+            if kw <= 0.0:
+                v = vmax[k] * math.copysign(1.0, err)
+            else:
+                v = gain[k] * err / (kw * dt)
+            # a push short of the target closes the cylinder
+            drive[k, DRIVE_RADIAL_SPEED] = -min(max(v, -vmax[k]), vmax[k])
             continue
         a0 = wall_axis[k, 0]
         a1 = wall_axis[k, 1]
@@ -224,10 +238,46 @@ def _drive_walls(wall_axis, wall_vel, wall_force, wall_k, servo, dt, time):
         drive[k, DRIVE_VIB] = vib
 
 
+@inline
+def _sum_radial_push(cj, real, fn, on, drive):
+    """Each servo cylinder's summed normal push [N] into ``drive[:, DRIVE_PUSH]`` (its force vector sums to ~0)."""
+    radial = False
+    for k in range(on.shape[0]):
+        if on[k] & DRIVE_RADIAL:
+            drive[k, DRIVE_PUSH] = 0.0
+            radial = True
+    if radial:
+        for c in range(cj.shape[0]):
+            if real[c] and on[cj[c]] & DRIVE_RADIAL:
+                drive[cj[c], DRIVE_PUSH] += fn[c]
+
+
+@inline
+def _move_radii(on, radius, drive, dt):
+    """Move each servo cylinder's radius by ``dt dR/dt``; returns the largest change since the last rebuild [m]."""
+    dr = 0.0
+    for k in range(on.shape[0]):
+        if on[k] & DRIVE_RADIAL:
+            radius[k] += dt * drive[k, DRIVE_RADIAL_SPEED]
+            dr = max(dr, abs(radius[k] - drive[k, DRIVE_RADIUS_REF]))
+    return dr
+
+
 @kernel
-def drive_walls(wall_axis, wall_vel, wall_force, wall_k, on, target, vmax, gain, drive, dt, time):
-    """The driven walls' speeds for the next step (:func:`_drive_walls`), for the scene's single steps."""
+def drive_walls(wall_axis, wall_vel, wall_force, wall_k, on, target, vmax, gain, drive, dt, time, cj, real, fn):
+    """The driven walls' speeds for the next step (:func:`_drive_walls`), for the scene's single steps.
+
+    ``cj, real, fn``: the wall contacts' walls, touching flags and normal forces (a servo
+    cylinder's push).
+    """
+    _sum_radial_push(cj, real, fn, on, drive)
     _drive_walls(wall_axis, wall_vel, wall_force, wall_k, (on, target, vmax, gain, drive), dt, time)
+
+
+@kernel
+def move_wall_radii(on, radius, drive, dt):
+    """:func:`_move_radii` for the scene's single steps."""
+    return _move_radii(on, radius, drive, dt)
 
 
 @inline
@@ -243,8 +293,11 @@ def _after_step(k, nsteps, dm, nb, gone, walls, wall_pairs, wall_sums, servo, wa
     nw = wkind.shape[0]
     if servo[0].shape[0]:
         sum_wall_forces(wj, wreal, wforce, wfn, wdelta, nw, wall_force, wall_k)
+        _sum_radial_push(wj, wreal, wfn, servo[0], servo[4])
         _drive_walls(waxis, wvel, wall_force, wall_k, servo, dt, time)
     dw = move_walls(wpoint, wvel, wall_ref, dt) if nw else 0.0
+    if servo[0].shape[0]:
+        dw = max(dw, _move_radii(servo[0], wradius, servo[4], dt))
     result[0] = k + 1
     result[2] += gone
     if nb > 0:
