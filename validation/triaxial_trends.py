@@ -3,6 +3,7 @@
     python validation/triaxial_trends.py --quick                           # 250 balls to 4 %, minutes
     python validation/triaxial_trends.py --balls 500 --workers 2           # d_n 2.5/5/10 mm, σ_3 300/1000 kPa
     python validation/triaxial_trends.py --balls 500 --seeds 3 --workers 2 # three realisations: the checks on means
+    python validation/triaxial_trends.py --balls 500 --shape cylinder      # the same in cylinders (radius servo)
     python validation/triaxial_trends.py --out DIR                         # a study finished in DIR: checks only
                                                                            # (with the --seeds it was run with)
 
@@ -118,6 +119,8 @@ def main(argv=None) -> int:
     ap.add_argument("--seeds", type=int, default=1,
                     help="realisations per case: seeds 1, 2, ..., N (the CLI's --seeds N from the default sample.seed)")
     ap.add_argument("--quick", action="store_true", help="250 balls to 4 %% axial strain")
+    ap.add_argument("--shape", choices=("box", "cylinder"), default="box",
+                    help="sample.shape: six servo walls round a box, or a cylinder whose radius a servo drives")
     ap.add_argument("--workers", type=int, default=None)
     ap.add_argument("--out", type=Path, default=Path("rockfill-out/validation-triaxial"))
     a = ap.parse_args(argv)
@@ -126,7 +129,7 @@ def main(argv=None) -> int:
     from rockfill.experiments.triaxial_config import TriaxialConfig
     from rockfill.experiments.triaxial_study import run_triaxial_study
 
-    cfg = with_overrides(TriaxialConfig(), {"sample.n_balls": a.balls})
+    cfg = with_overrides(TriaxialConfig(), {"sample.n_balls": a.balls, "sample.shape": a.shape})
     res = run_triaxial_study(cfg, out_dir=a.out, sizes=[float(x) * 1e-3 for x in a.sizes.split(",")],
                              confining=[float(x) * 1e3 for x in a.confining.split(",")], quick=a.quick,
                              seeds=range(1, a.seeds + 1), n_workers=a.workers)

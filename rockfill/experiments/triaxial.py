@@ -12,11 +12,14 @@ of the oedometer (Fig. V.8, q_CN or any other criterion) breaks what that load b
 platen still and the sides holding σ_3, and the next increment loads the broken sample again. Hertz–Mindlin with Table V.3, strengths
 of Table V.2 with size hardening (Eqs. V.12, V.16), as in the oedometer.
 
-The boundary is the one of YADE's ``TriaxialTest`` (six servo-controlled rigid walls round a
-cuboid), not the lab's flexible membrane round a cylinder: its side walls stay plane, so the
-sample cannot bulge or form a shear band that meets a wall. The servo of a side wall holds
-``σ_3 · H · W`` with the height and width of the moment (updated every
-``loading.area_every`` steps).
+The boundary (``sample.shape``) is by default the one of YADE's ``TriaxialTest`` (six
+servo-controlled rigid walls round a cuboid); ``"cylinder"`` gives the lab's specimen shape, a
+rigid cylinder whose radius a servo drives to hold σ_3 (:func:`rockfill.dem.cylinder` with a
+:class:`~rockfill.dem.Servo`) between a fixed bottom and the top platen. Neither is the lab's
+flexible membrane: the side walls stay plane (the cylinder round and straight), so the sample
+cannot bulge or form a shear band that meets a wall. The servo of a side wall holds
+``σ_3 · H · W`` (the cylinder's ``σ_3 · 2π R H``) with the height and width of the moment
+(updated every ``loading.area_every`` steps).
 
 The readings are a :class:`~rockfill.records.TriaxialRecord` (ε_a, q = σ_1 − σ_3, ε_v,
 contraction positive) that goes through the lab's own analysis
@@ -43,23 +46,25 @@ import pandas as pd
 from rockfill.breakage.processor import BreakageProcessor, BreakageSettings, unbalanced_force_ratio
 from rockfill.breakage.replacement import comminution_limit
 from rockfill.config import config_changes, json_digest
-from rockfill.dem import HertzMindlinLaw, Material, Scene, Servo, load_checkpoint, plane, save_checkpoint
-from rockfill.dem.measure import local_bond_orders, void_ratio_box
+from rockfill.dem import HertzMindlinLaw, Material, Scene, Servo, cylinder, load_checkpoint, plane, save_checkpoint
+from rockfill.dem.measure import local_bond_orders, void_ratio_box, void_ratio_cylinder
 from rockfill.dem.measure.interactions import count_scene_contacts
 from rockfill.dem.portable import cube, dot3
 from rockfill.dem.resize import set_material
 from rockfill.errors import InputError
 from rockfill.experiments.oedometer_config import processor_settings
 from rockfill.experiments.oedometer_result import gradation_rows
-from rockfill.experiments.packing import place_in_box
+from rockfill.experiments.packing import place_in_box, place_in_cylinder
 from rockfill.experiments.triaxial_config import TriaxialConfig
 from rockfill.records import TriaxialRecord
 
 __all__ = ["TriaxialConfig", "TriaxialResult", "TriaxialTest", "read_triaxial_result", "run_triaxial"]
 
-#: wall rows of the scene: the bottom, the four sides (normals +x, −x, +y, −y), the top
+#: wall rows of the box: the bottom, the four sides (normals +x, −x, +y, −y), the top
 BOTTOM, X_LOW, X_HIGH, Y_LOW, Y_HIGH, TOP = range(6)
 SIDES = (X_LOW, X_HIGH, Y_LOW, Y_HIGH)
+#: wall rows of the cylinder: the bottom, the cylinder, the top
+CYLINDER_WALL, CYLINDER_TOP = 1, 2
 
 #: bump when the deposition changes (invalidates cached deposits)
 _DEPOSIT_VERSION = 1
@@ -210,27 +215,55 @@ class TriaxialTest:
         self.config = config
         self.scene: Scene | None = None
         self.processor: BreakageProcessor | None = None
+        self.cylindrical = config.sample.shape == "cylinder"
+        #: the top platen's wall row and the confining walls' rows
+        self.top, self.sides = (CYLINDER_TOP, (CYLINDER_WALL,)) if self.cylindrical else (TOP, SIDES)
 
     # ------------------------------------------------------------------ geometry and measures
     def widths(self) -> tuple[float, float]:
-        pt = self.scene.wall_arrays.point
+        """The box's widths along x and y [m]; the cylinder's diameter twice."""
+        w = self.scene.wall_arrays
+        if self.cylindrical:
+            d = 2.0 * float(w.radius[CYLINDER_WALL])
+            return d, d
+        pt = w.point
         return float(pt[X_HIGH, 0] - pt[X_LOW, 0]), float(pt[Y_HIGH, 1] - pt[Y_LOW, 1])
 
     def height(self) -> float:
         pt = self.scene.wall_arrays.point
-        return float(pt[TOP, 2] - pt[BOTTOM, 2])
+        return float(pt[self.top, 2] - pt[BOTTOM, 2])
+
+    def cross_section(self) -> float:
+        """The area [m²] the top platen loads: ``W_x W_y``, the cylinder's ``π R²``."""
+        wx, wy = self.widths()
+        return math.pi * wx * wx / 4.0 if self.cylindrical else wx * wy
+
+    def volume(self) -> float:
+        """The sample's volume between its walls [m³]."""
+        return self.cross_section() * self.height()
 
     def _push(self, k) -> float:
+        if self.cylindrical and k == CYLINDER_WALL:
+            # the cylinder's force vector sums to ~0: its push is the sum of its contacts' normal forces
+            wc = self.scene.wall_contacts
+            return float(wc.fn[wc.j == k].sum())
         w = self.scene.wall_arrays
         return -dot3(w.force[k], w.axis[k])
 
     def stresses(self) -> dict:
-        """``sigma_1`` (top), ``sigma_x``, ``sigma_y`` (means of the two walls of each pair), ``sigma_3`` [Pa]."""
+        """``sigma_1`` (top), ``sigma_x``, ``sigma_y`` (means of the two walls of each pair), ``sigma_3`` [Pa].
+
+        The cylinder: ``sigma_3`` its push over ``2π R H``, and ``sigma_x = sigma_y = sigma_3``.
+        """
         wx, wy = self.widths()
         h = self.height()
+        s1 = self._push(self.top) / self.cross_section()
+        if self.cylindrical:
+            s3 = self._push(CYLINDER_WALL) / (math.pi * wx * h)
+            return dict(sigma_1=s1, sigma_x=s3, sigma_y=s3, sigma_3=s3)
         sx = 0.5 * (self._push(X_LOW) + self._push(X_HIGH)) / (h * wy)
         sy = 0.5 * (self._push(Y_LOW) + self._push(Y_HIGH)) / (h * wx)
-        return dict(sigma_1=self._push(TOP) / (wx * wy), sigma_x=sx, sigma_y=sy, sigma_3=0.5 * (sx + sy))
+        return dict(sigma_1=s1, sigma_x=sx, sigma_y=sy, sigma_3=0.5 * (sx + sy))
 
     def bond_order(self) -> tuple[np.ndarray, np.ndarray]:
         """Steinhardt's local q6 and Lechner–Dellago's q̄6 of every sphere
@@ -251,9 +284,12 @@ class TriaxialTest:
         p = self.scene.particles
         w = self.scene.wall_arrays
         gap = 3.4 * float(p.radius.max())
-        # signed distance of every centre from every wall, along its normal (into the sample)
-        dist = np.einsum("wpk,wk->wp", p.pos[None, :, :] - w.point[:, None, :], w.axis)
+        planes = [BOTTOM, self.top] if self.cylindrical else list(range(w.point.shape[0]))
+        # signed distance of every centre from every plane, along its normal (into the sample)
+        dist = np.einsum("wpk,wk->wp", p.pos[None, :, :] - w.point[planes, None, :], w.axis[planes])
         inside = np.all(dist > gap, axis=0)
+        if self.cylindrical:
+            inside &= float(w.radius[CYLINDER_WALL]) - np.hypot(p.pos[:, 0], p.pos[:, 1]) > gap
         if inside.sum() < 10:
             return float("nan"), float("nan")
         q, q_avg = self.bond_order() if orders is None else orders
@@ -262,14 +298,18 @@ class TriaxialTest:
     def void_ratio(self) -> float:
         p = self.scene.particles
         pt = self.scene.wall_arrays.point
+        if self.cylindrical:
+            return void_ratio_cylinder(p.pos, p.radius, 0.5 * self.widths()[0], pt[BOTTOM, 2], pt[self.top, 2])
         lower = (pt[X_LOW, 0], pt[Y_LOW, 1], pt[BOTTOM, 2])
         upper = (pt[X_HIGH, 0], pt[Y_HIGH, 1], pt[TOP, 2])
         return void_ratio_box(p.pos, p.radius, lower, upper)
 
     def face_areas(self) -> dict:
-        """The present area [m²] of each moving wall's face of the box."""
+        """The present area [m²] of each moving wall's face of the box (of the cylinder: its mantle, its top)."""
         wx, wy = self.widths()
         h = self.height()
+        if self.cylindrical:
+            return {CYLINDER_WALL: math.pi * wx * h, CYLINDER_TOP: self.cross_section()}
         return {X_LOW: h * wy, X_HIGH: h * wy, Y_LOW: h * wx, Y_HIGH: h * wx, TOP: wx * wy}
 
     def update_areas(self, scene=None) -> None:
@@ -291,17 +331,24 @@ class TriaxialTest:
         d = rng.uniform(lo, hi, sc.n_balls)
         r = np.sort(0.5 * d)[::-1]
         vol = 4.0 / 3.0 * math.pi * float(cube(r).sum())
-        width = (vol / (_DEPOSIT_FRACTION * sc.slenderness)) ** (1.0 / 3.0)
+        base = math.pi / 4.0 if self.cylindrical else 1.0  # cross-section over width²
+        width = (vol / (_DEPOSIT_FRACTION * sc.slenderness * base)) ** (1.0 / 3.0)
+        what = "a cylinder" if self.cylindrical else "a box"
         if width < 3 * hi:
-            raise InputError("too few balls for a box 3 balls wide", source=self.config.name, field="sample.n_balls",
-                             value=sc.n_balls, allowed=f"more balls (the box would be {width * 1e3:.3g} mm wide)")
-        h = vol / (self.config.loading.deposit_packing * width * width) + 2 * hi
+            raise InputError(f"too few balls for {what} 3 balls wide", source=self.config.name,
+                             field="sample.n_balls", value=sc.n_balls,
+                             allowed=f"more balls ({what} would be {width * 1e3:.3g} mm wide)")
+        h = vol / (self.config.loading.deposit_packing * base * width * width) + 2 * hi
+        if self.cylindrical:
+            return place_in_cylinder(r, 0.5 * width, h, rng, grow=2 * hi), r, width
         return place_in_box(r, width, h, rng, grow=2 * hi), r, width
 
     def deposit_key(self) -> str:
         """Hash of what the deposition depends on (the cache file name): sample, material, deposit settings."""
         c = json.loads(self.config.model_dump_json())
         dep = {k: v for k, v in c["loading"].items() if k.startswith("deposit_")}
+        if c["sample"]["shape"] == "box":
+            del c["sample"]["shape"]  # the key of a box deposit from before the cylinder
         return json_digest(dict(version=_DEPOSIT_VERSION, sample=c["sample"], material=c["material"], loading=dep), 16)
 
     def _deposit(self):
@@ -315,10 +362,13 @@ class TriaxialTest:
         s.add_spheres(pos, r, 0)
         half = 0.5 * width
         s.add_wall(plane((0, 0, 0), (0, 0, 1), material=1, name="bottom"))
-        s.add_wall(plane((-half, 0, 0), (1, 0, 0), material=1, name="x-"))
-        s.add_wall(plane((half, 0, 0), (-1, 0, 0), material=1, name="x+"))
-        s.add_wall(plane((0, -half, 0), (0, 1, 0), material=1, name="y-"))
-        s.add_wall(plane((0, half, 0), (0, -1, 0), material=1, name="y+"))
+        if self.cylindrical:
+            s.add_wall(cylinder((0, 0, 0), (0, 0, 1), half, material=1, name="cylinder"))
+        else:
+            s.add_wall(plane((-half, 0, 0), (1, 0, 0), material=1, name="x-"))
+            s.add_wall(plane((half, 0, 0), (-1, 0, 0), material=1, name="x+"))
+            s.add_wall(plane((0, -half, 0), (0, 1, 0), material=1, name="y-"))
+            s.add_wall(plane((0, half, 0), (0, -1, 0), material=1, name="y+"))
         s.dt = m.dt_safety * s.critical_timestep()
         self.scene = s
         g = c.loading.deposit_gravity
@@ -358,7 +408,7 @@ class TriaxialTest:
         lc = c.loading
         s.add_wall(plane((0, 0, ztop + 0.05 * float(p.radius.min())), (0, 0, -1), material=1, name="top",
                          servo=Servo(lc.confining_stress, 1.0, c.wall_speed(), lc.servo_gain)))
-        for k in SIDES:
+        for k in self.sides:
             s.walls[k].servo = Servo(lc.confining_stress, 1.0, c.wall_speed(), lc.servo_gain)
         self.update_areas()
         s.add_recorder(self.update_areas, lc.area_every)
@@ -423,13 +473,13 @@ class TriaxialTest:
         n = int(math.floor(dist / (v * s.dt)))
         done = 0
         if n:
-            s.set_wall_velocity(TOP, (0.0, 0.0, -v))
+            s.set_wall_velocity(self.top, (0.0, 0.0, -v))
             done += s.run(n)
         rest = self.height() - target_height
         if rest > 0:
-            s.set_wall_velocity(TOP, (0.0, 0.0, -rest / s.dt))
+            s.set_wall_velocity(self.top, (0.0, 0.0, -rest / s.dt))
             done += s.run(1)
-        s.set_wall_velocity(TOP, (0.0, 0.0, 0.0))
+        s.set_wall_velocity(self.top, (0.0, 0.0, 0.0))
         return done
 
     def _new_processor(self, d50):
@@ -438,7 +488,7 @@ class TriaxialTest:
         # oedometer configs (TriaxialConfig.reference_expansion_time), whatever d_n
         st = processor_settings(b, d50, self.config.reference_expansion_time())
         return BreakageProcessor(self.scene, self.config.strength_law(), st, rng=self.config.sample.seed + 7919,
-                                 dt_target=b.target_dt if b.density_scaling else None, loading_walls=(TOP,))
+                                 dt_target=b.target_dt if b.density_scaling else None, loading_walls=(self.top,))
 
     # ------------------------------------------------------------------ readings
     def _measure(self, k, eps_target, rows, extra):
@@ -450,7 +500,7 @@ class TriaxialTest:
         st = self.stresses()
         h = self.height()
         wx, wy = self.widths()
-        vol = h * wx * wy
+        vol = self.volume()
         if k == 0:
             self._h0, self._v0 = h, vol
         cn = count_scene_contacts(s, include_walls=True)
@@ -469,7 +519,7 @@ class TriaxialTest:
                               for r in gradation_rows(k, 0.0, d, true_mass, self._sieves)]
 
     def _vtk(self, k):
-        from rockfill.dem.io.vtk import VtkSeriesWriter, plane_surface
+        from rockfill.dem.io.vtk import VtkSeriesWriter, cylinder_surface, plane_surface
 
         if self._vtk_writer is None:
             self._vtk_writer = VtkSeriesWriter(Path(self.config.output.directory) / "vtk", "triaxial",
@@ -484,9 +534,12 @@ class TriaxialTest:
         walls = []
         for j in range(len(s.walls)):
             centre = w.point[j].copy()
-            if j in SIDES:
+            if j in self.sides:
                 centre[2] = w.point[BOTTOM, 2] + 0.5 * self.height()
-            walls.append(plane_surface(centre, w.axis[j], size if j in SIDES else 1.05 * max(self.widths())))
+            if self.cylindrical and j == CYLINDER_WALL:
+                walls.append(cylinder_surface(centre, w.axis[j], float(w.radius[j]), self.height()))
+            else:
+                walls.append(plane_surface(centre, w.axis[j], size if j in self.sides else 1.05 * max(self.widths())))
         gen = self.processor.generations() if self.processor else np.zeros(p.n, np.int64)
         self._vtk_writer.write(s.time, p.pos, p.radius, velocities=p.vel,
                                fields=dict(generation=gen, strength=p.strength, q6=self.bond_order()[0]),
@@ -561,7 +614,7 @@ class TriaxialTest:
             self._sieves = np.geomspace(dl * 0.9, d0.max() * 1.0001, 40)
             ph = dict.fromkeys(phases, 0)
             n0, tw = self.scene.step_count, _time.perf_counter()
-            moving = (TOP,) + SIDES
+            moving = (self.top,) + self.sides
             broken = waves = 0
             if c.loading.frictionless_consolidation:
                 # compacted frictionless under the seating stress only: pressed frictionless to a
@@ -574,8 +627,8 @@ class TriaxialTest:
             settled, more, w2 = self._hold(moving, ph)
             broken, waves = broken + more, waves + w2
             # the shear starts from here: the top is driven by its speed from now on
-            self.scene.walls[TOP].servo = None
-            self.scene.set_wall_velocity(TOP, (0.0, 0.0, 0.0))
+            self.scene.walls[self.top].servo = None
+            self.scene.set_wall_velocity(self.top, (0.0, 0.0, 0.0))
             self._d0 = 2.0 * self.scene.particles.radius.copy()
             total = self.processor.total_broken if self.processor else 0
             self._measure(0, 0.0, rows, dict(q_moving=0.0, q_after_breakage=np.nan, sigma_3_after_breakage=np.nan,
@@ -598,7 +651,7 @@ class TriaxialTest:
             st = self.stresses()
             q_moving = st["sigma_1"] - st["sigma_3"]
             w0, k0 = _time.perf_counter(), self.scene.step_count
-            settled = self._settle(SIDES)
+            settled = self._settle(self.sides)
             ph["steps_hold"] += self.scene.step_count - k0
             ph["wall_hold"] += _time.perf_counter() - w0
             # the reading is the balanced sample that carries the load at ε_a; what that load breaks is
@@ -622,7 +675,7 @@ class TriaxialTest:
                     st = self.stresses()
                     row["q_after_breakage"] = st["sigma_1"] - st["sigma_3"]
                     row["sigma_3_after_breakage"] = st["sigma_3"]
-                    again, more, w2 = self._hold(SIDES, ph)
+                    again, more, w2 = self._hold(self.sides, ph)
                     broken, waves = broken + more, waves + w2
                     row["settled"] = bool(settled and again)
             row.update(broken=broken, waves=waves, broken_total=self.processor.total_broken if self.processor else 0,

@@ -11,6 +11,7 @@ boundary conditions. May touch :mod:`.oedometer_config`, :mod:`rockfill.config`,
 from __future__ import annotations
 
 import math
+from typing import Literal
 
 from pydantic import Field, model_validator
 
@@ -23,14 +24,18 @@ __all__ = ["TriaxialConfig", "TriaxialLoadingConfig", "TriaxialOutputConfig", "T
 
 
 class TriaxialSampleConfig(ConfigModel):
-    """Sample: ``n_balls`` of uniform sizes in a box of square base, ``slenderness`` = height/width.
+    """Sample: ``n_balls`` of uniform sizes, ``slenderness`` = height/width.
 
     Sizes [m]; unset ``d_min``/``d_max`` come from the Table V.2 row of ``nominal_diameter``
-    (2.5, 5 or 10 mm), as in the oedometer. The box's width follows from the balls' volume
-    so that the deposited sample is about ``slenderness`` times as high as it is wide (the
-    lab's 300 × 600 mm specimens: 2).
+    (2.5, 5 or 10 mm), as in the oedometer. ``shape``: ``"box"``, a box of square base in six
+    servo walls (YADE's ``TriaxialTest``), or ``"cylinder"``, the lab's specimen shape: a
+    cylinder whose radius a servo drives to hold σ_3 (a rigid stand-in for the membrane: it
+    stays round and straight, the sample cannot bulge). The width (the cylinder's diameter)
+    follows from the balls' volume so that the deposited sample is about ``slenderness``
+    times as high as it is wide (the lab's 300 × 600 mm specimens: 2).
     """
 
+    shape: Literal["box", "cylinder"] = "box"
     nominal_diameter: float = Field(10e-3, gt=0)
     n_balls: int = Field(1000, ge=8, le=100000)
     d_min: float | None = Field(None, gt=0)
