@@ -35,8 +35,8 @@ from rockfill.dem.materials import Material, pack_materials
 from rockfill.dem.recorders import Recorder
 from rockfill.dem.state import ContactList, ContactView, Particles
 from rockfill.dem.timestep import p_wave_timestep
-from rockfill.dem.walls import (DRIVE_COLUMNS, DRIVE_DAMP, DRIVE_RADIAL, DRIVE_RADIUS_REF, DRIVE_SPEED, DRIVE_STIFF,
-                                DRIVE_VIB, Wall, WallArrays)
+from rockfill.dem.walls import (DRIVE_COLUMNS, DRIVE_DAMP, DRIVE_RADIUS_REF, DRIVE_SPEED, DRIVE_STIFF, DRIVE_VIB,
+                                Wall, WallArrays)
 
 
 def _spread3(x):
@@ -760,7 +760,8 @@ class Scene:
         on = self._servo(dt)
         # one kernel instead of five small NumPy temporaries (a few µs a step on small scenes)
         dw = move_walls(w.point, w.velocity, w.ref_point, dt) if w.kind.shape[0] else 0.0
-        if on.shape[0] and np.any(on & DRIVE_RADIAL):
+        if on.shape[0]:
+            # moves only the servo cylinders' radii (none: returns 0)
             dw = max(dw, move_wall_radii(on, w.radius, w.drive, dt))
         self.step_count += 1
         self.time += dt

@@ -158,6 +158,17 @@ def _zero_rows(members, lo, hi, join_rows, out_f, out_t):
 
 
 @inline
+def _servo_speed(err, kw, gain, vmax, dt):
+    """A servo's speed [m/s] towards its target for a force error ``err`` [N]: ``g err/(k_w dt)``,
+    clipped to ``±vmax``; at ``vmax`` towards the target while nothing touches (``k_w = 0``)."""
+    if kw <= 0.0:
+        v = vmax * math.copysign(1.0, err)
+    else:
+        v = gain * err / (kw * dt)
+    return min(max(v, -vmax), vmax)
+
+
+@inline
 def _drive_walls(wall_axis, wall_vel, wall_force, wall_k, servo, dt, time):
     """The wall speeds for the next step from this step's wall forces (bursts and single steps).
 
@@ -186,14 +197,9 @@ def _drive_walls(wall_axis, wall_vel, wall_force, wall_k, servo, dt, time):
         if flags == 0:
             continue
         if flags & DRIVE_RADIAL:
-            err = target[k] - drive[k, DRIVE_PUSH]
-            kw = wall_k[k]
-            if kw <= 0.0:
-                v = vmax[k] * math.copysign(1.0, err)
-            else:
-                v = gain[k] * err / (kw * dt)
             # a push short of the target closes the cylinder
-            drive[k, DRIVE_RADIAL_SPEED] = -min(max(v, -vmax[k]), vmax[k])
+            drive[k, DRIVE_RADIAL_SPEED] = -_servo_speed(target[k] - drive[k, DRIVE_PUSH], wall_k[k], gain[k],
+                                                         vmax[k], dt)
             continue
         a0 = wall_axis[k, 0]
         a1 = wall_axis[k, 1]
@@ -209,14 +215,7 @@ def _drive_walls(wall_axis, wall_vel, wall_force, wall_k, servo, dt, time):
                 u0 = amp * (math.sin(w * (tau - dt) + ph) - math.sin(ph)) if tau > dt else 0.0
                 vib = (u1 - u0) / dt
         if flags & DRIVE_SERVO:
-            err = target[k] - fn
-            kw = wall_k[k]
-            if kw <= 0.0:
-                v = vmax[k] * math.copysign(1.0, err)
-            else:
-                v = gain[k] * err / (kw * dt)
-            v = min(max(v, -vmax[k]), vmax[k])
-            v += vib
+            v = _servo_speed(target[k] - fn, wall_k[k], gain[k], vmax[k], dt) + vib
             wall_vel[k, 0] = v * a0
             wall_vel[k, 1] = v * a1
             wall_vel[k, 2] = v * a2
