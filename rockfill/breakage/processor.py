@@ -22,10 +22,12 @@ Choices where the thesis gives no number (all in :class:`BreakageSettings`):
   over a physical ``expansion_time`` in the same number of radius updates whatever the
   step (the oedometer's default); they take the parent's velocity plus ``ω × offset``, and
   new strengths for their size;
-* the unbalanced force ratio is YADE's ``unbalancedForce()``: mean resultant contact force on
-  the spheres over the mean contact force; the dynamic state ends below 0.05;
+* the unbalanced force ratio is YADE's ``unbalancedForce()``: mean resultant force on the
+  spheres (contacts and external forces, e.g. a membrane's) over the mean contact force; the
+  dynamic state ends below 0.05;
 * walls (platens, cylinder) count in each sphere's stress and CN: a sphere pressed by a
-  platen and one neighbour is in the CN = 2 state of the single-particle test;
+  platen and one neighbour is in the CN = 2 state of the single-particle test; so does a
+  flexible membrane's push on the spheres it holds (their external force);
 * with ``density_scaling`` the normal step is ``dt_target`` (default: the scene's step when
   the processor is made) and every sphere whose own P-wave step is shorter gets a larger
   inertial mass (:func:`rockfill.dem.resize.density_scaled_masses`); without it the
@@ -197,7 +199,8 @@ class ProcessorReport:
 
 
 def unbalanced_force_ratio(scene) -> float:
-    """YADE's ``unbalancedForce()``: mean |resultant| on spheres over mean |contact force| [-].
+    """YADE's ``unbalancedForce()``: mean |resultant| on spheres (contacts and external forces)
+    over mean |contact force| [-].
 
     Returns 0 without contacts.
     """
@@ -210,7 +213,10 @@ def unbalanced_force_ratio(scene) -> float:
     mean_c = float(np.concatenate(f).mean())
     if mean_c <= 0.0:
         return 0.0
-    return float(np.linalg.norm(scene.particles.force, axis=1).mean()) / mean_c
+    p = scene.particles
+    # the resultant includes the external forces (YADE's force container holds applied forces too):
+    # a sphere a membrane holds is balanced when its contacts carry the membrane's push
+    return float(np.linalg.norm(p.force + p.ext_force, axis=1).mean()) / mean_c
 
 
 def compute_sphere_stresses(scene, *, include_walls: bool = True) -> ParticleStressState:
@@ -221,6 +227,10 @@ def compute_sphere_stresses(scene, *, include_walls: bool = True) -> ParticleStr
 
     The engine stores each contact force as the force on body ``j``; the measurement module
     takes the force on ``i``, so the sign is flipped here, and walls become ``j = -1 - w``.
+    With ``include_walls``, a sphere's external force (``particles.ext_force``: a flexible
+    membrane's push, :class:`rockfill.dem.membrane.FlexibleMembrane`) counts as one more
+    boundary contact, at the point of its surface the force pushes from, as a wall's contact
+    does: the membrane loads the spheres it holds and is one of their contacts (CN).
     """
     p = scene.particles
     n = p.n
@@ -232,6 +242,15 @@ def compute_sphere_stresses(scene, *, include_walls: bool = True) -> ParticleStr
         f = -np.concatenate([c.force, w.force])
     else:
         i, j, cp, f = c.i, c.j, c.cpoint, -c.force
+    ext = np.flatnonzero(np.any(p.ext_force != 0.0, axis=1)) if include_walls else np.zeros(0, np.int64)
+    if ext.size:
+        fe = p.ext_force[ext]
+        mag = np.sqrt((fe * fe).sum(axis=1))
+        # the point the push comes from: the sphere's surface opposite the force's direction
+        i = np.concatenate([i, ext])
+        j = np.concatenate([j, np.full(ext.size, -1 - len(scene.walls), np.int64)])
+        cp = np.concatenate([cp, p.pos[ext] - (p.radius[ext] / mag)[:, None] * fe])
+        f = np.concatenate([f, fe])
     ps = compute_particle_stress(p.pos, p.radius, i, j, cp, f)
     cn = count_contacts(n, i, j, f, include_walls=True)
     fmax = np.zeros(n)

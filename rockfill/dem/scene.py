@@ -405,6 +405,23 @@ class Scene:
         else:
             w.velocity[index] = v + w.drive[index, DRIVE_VIB] * w.axis[index]
 
+    def set_wall_radius(self, index: int, radius: float) -> None:
+        """Set a disc's or a cylinder's radius [m] (a servo cylinder's radius of the moment); the
+        contact lists are rebuilt before the next step, so a cylinder moved clear of the spheres
+        loses its contacts at once."""
+        from rockfill.dem.walls import CYLINDER, DISC
+
+        wall, w = self.walls[index], self.wall_arrays
+        if int(w.kind[index]) not in (CYLINDER, DISC):
+            raise InputError("only a disc or a cylinder has a radius", source=f"wall {wall.name!r}", field="radius",
+                             value=radius, allowed="a disc or cylinder wall")
+        r = float(radius)
+        if not (math.isfinite(r) and r > 0):
+            raise InputError("must be > 0", source=f"wall {wall.name!r}", field="radius", value=radius)
+        wall.radius = r
+        w.radius[index] = r
+        self._need_rebuild = True
+
     def set_wall_load(self, index: int, load) -> None:
         """Make wall ``index`` a loaded body (:class:`~rockfill.dem.walls.DeadLoad`), at rest; ``None``: it stops.
 
