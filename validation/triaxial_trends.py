@@ -4,6 +4,7 @@
     python validation/triaxial_trends.py --balls 500 --workers 2           # d_n 2.5/5/10 mm, σ_3 300/1000 kPa
     python validation/triaxial_trends.py --balls 500 --seeds 3 --workers 2 # three realisations: the checks on means
     python validation/triaxial_trends.py --balls 500 --shape cylinder      # the same in cylinders (radius servo)
+    python validation/triaxial_trends.py --balls 500 --shape membrane      # sheared in a flexible membrane
     python validation/triaxial_trends.py --out DIR                         # a study finished in DIR: checks only
                                                                            # (with the --seeds it was run with)
 
@@ -119,8 +120,9 @@ def main(argv=None) -> int:
     ap.add_argument("--seeds", type=int, default=1,
                     help="realisations per case: seeds 1, 2, ..., N (the CLI's --seeds N from the default sample.seed)")
     ap.add_argument("--quick", action="store_true", help="250 balls to 4 %% axial strain")
-    ap.add_argument("--shape", choices=("box", "cylinder"), default="box",
-                    help="sample.shape: six servo walls round a box, or a cylinder whose radius a servo drives")
+    ap.add_argument("--shape", choices=("box", "cylinder", "membrane"), default="box",
+                    help="sample.shape: six servo walls round a box, a cylinder whose radius a servo drives, "
+                         "or that cylinder's sample sheared in a flexible membrane")
     ap.add_argument("--workers", type=int, default=None)
     ap.add_argument("--out", type=Path, default=Path("rockfill-out/validation-triaxial"))
     a = ap.parse_args(argv)

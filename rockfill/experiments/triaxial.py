@@ -15,11 +15,18 @@ of Table V.2 with size hardening (Eqs. V.12, V.16), as in the oedometer.
 The boundary (``sample.shape``) is by default the one of YADE's ``TriaxialTest`` (six
 servo-controlled rigid walls round a cuboid); ``"cylinder"`` gives the lab's specimen shape, a
 rigid cylinder whose radius a servo drives to hold σ_3 (:func:`rockfill.dem.cylinder` with a
-:class:`~rockfill.dem.Servo`) between a fixed bottom and the top platen. Neither is the lab's
-flexible membrane: the side walls stay plane (the cylinder round and straight), so the sample
-cannot bulge or form a shear band that meets a wall. The servo of a side wall holds
-``σ_3 · H · W`` (the cylinder's ``σ_3 · 2π R H``) with the height and width of the moment
-(updated every ``loading.area_every`` steps).
+:class:`~rockfill.dem.Servo`) between a fixed bottom and the top platen. In both the side walls
+stay plane (the cylinder round and straight), so the sample cannot bulge or form a shear band
+that meets a wall. The servo of a side wall holds ``σ_3 · H · W`` (the cylinder's
+``σ_3 · 2π R H``) with the height and width of the moment (updated every ``loading.area_every``
+steps). ``"membrane"`` is deposited and consolidated as ``"cylinder"`` (from the same deposit),
+then the rigid cylinder is moved clear and a flexible membrane
+(:class:`~rockfill.dem.membrane.FlexibleMembrane`) holds σ_3 through the shear: forces on the
+outermost balls, updated every ``loading.membrane_every`` steps, so the sample bulges and a shear
+band may run out through its side, as in the lab; its platens are then rough
+(``loading.membrane_platen_friction``). Its volume is the one the membrane encloses, its
+cross-section that volume over the height (the lab's mean-area correction), σ_3 the pressure
+the membrane's forces stand for.
 
 The readings are a :class:`~rockfill.records.TriaxialRecord` (ε_a, q = σ_1 − σ_3, ε_v,
 contraction positive) that goes through the lab's own analysis
@@ -47,7 +54,8 @@ from rockfill.breakage.processor import BreakageProcessor, BreakageSettings, unb
 from rockfill.breakage.replacement import comminution_limit
 from rockfill.config import config_changes, json_digest
 from rockfill.dem import HertzMindlinLaw, Material, Scene, Servo, cylinder, load_checkpoint, plane, save_checkpoint
-from rockfill.dem.measure import local_bond_orders, void_ratio_box, void_ratio_cylinder
+from rockfill.dem.measure import local_bond_orders, solid_volumes_in_cylinder, void_ratio_box, void_ratio_cylinder
+from rockfill.dem.membrane import FlexibleMembrane
 from rockfill.dem.measure.interactions import count_scene_contacts
 from rockfill.dem.portable import cube, dot3
 from rockfill.dem.resize import set_material
@@ -215,14 +223,21 @@ class TriaxialTest:
         self.config = config
         self.scene: Scene | None = None
         self.processor: BreakageProcessor | None = None
-        self.cylindrical = config.sample.shape == "cylinder"
-        #: the top platen's wall row and the confining walls' rows
+        #: deposited and consolidated in the servo cylinder (a membrane sample too, until its shear)
+        self.cylindrical = config.sample.shape in ("cylinder", "membrane")
+        #: the top platen's wall row and the confining walls' rows (none once a membrane holds σ_3)
         self.top, self.sides = (CYLINDER_TOP, (CYLINDER_WALL,)) if self.cylindrical else (TOP, SIDES)
+        #: the flexible membrane of a ``"membrane"`` sample, from the start of its shear
+        self.membrane: FlexibleMembrane | None = None
 
     # ------------------------------------------------------------------ geometry and measures
     def widths(self) -> tuple[float, float]:
-        """The box's widths along x and y [m]; the cylinder's diameter twice."""
+        """The box's widths along x and y [m]; the cylinder's diameter twice (the membrane's: of the
+        upright cylinder of its volume and height)."""
         w = self.scene.wall_arrays
+        if self.membrane is not None:
+            d = 2.0 * self.membrane.cells(self.scene).mean_radius
+            return d, d
         if self.cylindrical:
             d = 2.0 * float(w.radius[CYLINDER_WALL])
             return d, d
@@ -253,11 +268,16 @@ class TriaxialTest:
     def stresses(self) -> dict:
         """``sigma_1`` (top), ``sigma_x``, ``sigma_y`` (means of the two walls of each pair), ``sigma_3`` [Pa].
 
-        The cylinder: ``sigma_3`` its push over ``2π R H``, and ``sigma_x = sigma_y = sigma_3``.
+        The cylinder: ``sigma_3`` its push over ``2π R H``, and ``sigma_x = sigma_y = sigma_3``; the
+        membrane: the pressure its forces (of its last update) stand for on its hulls of now
+        (:meth:`~rockfill.dem.membrane.FlexibleMembrane.measured_stress`).
         """
         wx, wy = self.widths()
         h = self.height()
         s1 = self._push(self.top) / self.cross_section()
+        if self.membrane is not None:
+            s3 = self.membrane.measured_stress(self.scene)
+            return dict(sigma_1=s1, sigma_x=s3, sigma_y=s3, sigma_3=s3)
         if self.cylindrical:
             s3 = self._push(CYLINDER_WALL) / (math.pi * wx * h)
             return dict(sigma_1=s1, sigma_x=s3, sigma_y=s3, sigma_3=s3)
@@ -288,7 +308,10 @@ class TriaxialTest:
         # signed distance of every centre from every plane, along its normal (into the sample)
         dist = np.einsum("wpk,wk->wp", p.pos[None, :, :] - w.point[planes, None, :], w.axis[planes])
         inside = np.all(dist > gap, axis=0)
-        if self.cylindrical:
+        if self.membrane is not None:
+            cx, cy = p.pos[:, 0].mean(), p.pos[:, 1].mean()
+            inside &= self.membrane.cells(self.scene).mean_radius - np.hypot(p.pos[:, 0] - cx, p.pos[:, 1] - cy) > gap
+        elif self.cylindrical:
             inside &= float(w.radius[CYLINDER_WALL]) - np.hypot(p.pos[:, 0], p.pos[:, 1]) > gap
         if inside.sum() < 10:
             return float("nan"), float("nan")
@@ -298,6 +321,11 @@ class TriaxialTest:
     def void_ratio(self) -> float:
         p = self.scene.particles
         pt = self.scene.wall_arrays.point
+        if self.membrane is not None:
+            # the membrane encloses every ball: only the platens cut them
+            wide = float(np.hypot(p.pos[:, 0], p.pos[:, 1]).max() + 2.0 * p.radius.max())
+            solid = float(solid_volumes_in_cylinder(p.pos, p.radius, wide, pt[BOTTOM, 2], pt[self.top, 2]).sum())
+            return self.membrane.cells(self.scene).volume / solid - 1.0
         if self.cylindrical:
             return void_ratio_cylinder(p.pos, p.radius, 0.5 * self.widths()[0], pt[BOTTOM, 2], pt[self.top, 2])
         lower = (pt[X_LOW, 0], pt[Y_LOW, 1], pt[BOTTOM, 2])
@@ -319,9 +347,11 @@ class TriaxialTest:
         steps); the areas are then up to that many steps old.
         """
         s = self.scene
-        for k, a in self.face_areas().items():
-            if k < len(s.walls) and s.walls[k].servo is not None:
-                s.walls[k].servo.area = a
+        servos = [k for k in (self.top, *self.sides) if k < len(s.walls) and s.walls[k].servo is not None]
+        if servos:  # none in the shear of a membrane sample: nothing to measure
+            areas = self.face_areas()
+            for k in servos:
+                s.walls[k].servo.area = areas[k]
 
     # ------------------------------------------------------------------ building
     def _generate(self):
@@ -349,6 +379,8 @@ class TriaxialTest:
         dep = {k: v for k, v in c["loading"].items() if k.startswith("deposit_")}
         if c["sample"]["shape"] == "box":
             del c["sample"]["shape"]  # the key of a box deposit from before the cylinder
+        elif c["sample"]["shape"] == "membrane":
+            c["sample"]["shape"] = "cylinder"  # deposited as the cylinder's sample: one deposit for both
         return json_digest(dict(version=_DEPOSIT_VERSION, sample=c["sample"], material=c["material"], loading=dep), 16)
 
     def _deposit(self):
@@ -482,6 +514,35 @@ class TriaxialTest:
         s.set_wall_velocity(self.top, (0.0, 0.0, 0.0))
         return done
 
+    def _start_membrane(self, cell: float) -> None:
+        """Hand σ_3 from the rigid cylinder to the flexible membrane (rings of height ``cell`` [m]).
+
+        The cylinder stops and is moved out to three times its radius, clear of any bulge, so
+        that it loses its contacts and is never met again. The platens, the only walls left in
+        play, become rough (``loading.membrane_platen_friction``, default the balls' friction
+        angle: the lab's porous stones); between frictionless platens the flexible sample has
+        nothing to hold its ends and did not settle (see the config). The membrane's forces are
+        set now and every ``membrane_every`` steps from here on.
+        """
+        s = self.scene
+        c = self.config
+        lc = c.loading
+        m = c.material
+        s.walls[CYLINDER_WALL].servo = None
+        s.set_wall_radius(CYLINDER_WALL, 3.0 * float(s.wall_arrays.radius[CYLINDER_WALL]))
+        phi = m.friction_angle if lc.membrane_platen_friction is None else lc.membrane_platen_friction
+        set_material(s, 1, Material(m.wall_young, m.wall_poisson, m.density, phi, name="platen"))
+        self._attach_membrane(cell)
+        self.membrane.apply(s)
+
+    def _attach_membrane(self, cell: float) -> None:
+        """The membrane of rings ``cell`` [m] high holds σ_3 from now on (a resumed run: its forces
+        of the last update come from the checkpoint)."""
+        self.membrane = FlexibleMembrane(self.config.loading.confining_stress, BOTTOM, self.top, cell)
+        self._membrane_cell = cell
+        self.sides = ()
+        self.scene.add_recorder(self.membrane.apply, self.config.loading.membrane_every)
+
     def _new_processor(self, d50):
         b = self.config.breakage
         # without an expansion_time of its own the expansion lasts the rule of the shipped
@@ -505,6 +566,11 @@ class TriaxialTest:
             self._h0, self._v0 = h, vol
         cn = count_scene_contacts(s, include_walls=True)
         q6, q6_avg = self.bulk_bond_order()
+        if self.membrane is not None:
+            # the barrel: the widest ring against the two at the platens
+            cells = self.membrane.cells(s)
+            rr = cells.ring_radius
+            extra = dict(extra, membrane_balls=int(cells.rows.size), bulge=float(rr.max() / (0.5 * (rr[0] + rr[-1])) - 1.0))
         rows["curve"].append(dict(reading=k, eps_target=eps_target, eps_a=(self._h0 - h) / self._h0,
                                   eps_v=(self._v0 - vol) / self._v0, q=st["sigma_1"] - st["sigma_3"],
                                   p=(st["sigma_1"] + 2.0 * st["sigma_3"]) / 3.0, **st, e=self.void_ratio(),
@@ -533,6 +599,8 @@ class TriaxialTest:
         size = 1.2 * max(self.height(), *self.widths())
         walls = []
         for j in range(len(s.walls)):
+            if self.membrane is not None and j == CYLINDER_WALL:
+                continue  # moved clear of the sample: the membrane holds it
             centre = w.point[j].copy()
             if j in self.sides:
                 centre[2] = w.point[BOTTOM, 2] + 0.5 * self.height()
@@ -541,9 +609,11 @@ class TriaxialTest:
             else:
                 walls.append(plane_surface(centre, w.axis[j], size if j in self.sides else 1.05 * max(self.widths())))
         gen = self.processor.generations() if self.processor else np.zeros(p.n, np.int64)
-        self._vtk_writer.write(s.time, p.pos, p.radius, velocities=p.vel,
-                               fields=dict(generation=gen, strength=p.strength, q6=self.bond_order()[0]),
-                               walls=walls)
+        fields = dict(generation=gen, strength=p.strength, q6=self.bond_order()[0])
+        if self.membrane is not None:
+            # 1 where the membrane pushes (the balls of its last update)
+            fields["membrane"] = np.any(p.ext_force != 0.0, axis=1).astype(np.int64)
+        self._vtk_writer.write(s.time, p.pos, p.radius, velocities=p.vel, fields=fields, walls=walls)
 
     # ------------------------------------------------------------------ run
     def run(self, *, checkpoint=None, resume: bool = False, progress=None, max_readings: int | None = None,
@@ -589,6 +659,9 @@ class TriaxialTest:
             self.scene = load_checkpoint(ck / "scene.npz")
             s = self.scene
             s.add_recorder(self.update_areas, c.loading.area_every)
+            if c.sample.shape == "membrane":
+                # the checkpoint holds the membrane's forces, the rough platens and the cylinder moved clear
+                self._attach_membrane(meta["membrane_cell"])
             self._h0, self._v0 = meta["h0"], meta["v0"]
             self._sieves = np.array(meta["sieves"])
             self._d0 = np.array(meta["initial_diameters"])
@@ -626,6 +699,12 @@ class TriaxialTest:
                 self._set_targets(moving, c.loading.confining_stress)
             settled, more, w2 = self._hold(moving, ph)
             broken, waves = broken + more, waves + w2
+            if c.sample.shape == "membrane":
+                # the cylinder hands σ_3 to the membrane; the sample settles in it, the top's servo
+                # still holding σ_3, before reading 0
+                self._start_membrane(c.loading.membrane_cell * d50)
+                again, more, w2 = self._hold((self.top,), ph)
+                settled, broken, waves = settled and again, broken + more, waves + w2
             # the shear starts from here: the top is driven by its speed from now on
             self.scene.walls[self.top].servo = None
             self.scene.set_wall_velocity(self.top, (0.0, 0.0, 0.0))
@@ -698,6 +777,8 @@ class TriaxialTest:
                     v0=self._v0, sieves=self._sieves.tolist(), initial_diameters=self._d0.tolist(), rows=rows,
                     dt=self.scene.dt, processor=None if self.processor is None else self.processor.state_dict(),
                     settings=None if self.processor is None else self.processor.settings.__dict__)
+        if self.membrane is not None:
+            meta["membrane_cell"] = self._membrane_cell
         atomic_write_text(ck / "state.json", json.dumps(to_jsonable(meta)))
 
     def _result(self, rows) -> TriaxialResult:

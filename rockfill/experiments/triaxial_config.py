@@ -30,12 +30,15 @@ class TriaxialSampleConfig(ConfigModel):
     (2.5, 5 or 10 mm), as in the oedometer. ``shape``: ``"box"``, a box of square base in six
     servo walls (YADE's ``TriaxialTest``), or ``"cylinder"``, the lab's specimen shape: a
     cylinder whose radius a servo drives to hold σ_3 (a rigid stand-in for the membrane: it
-    stays round and straight, the sample cannot bulge). The width (the cylinder's diameter)
+    stays round and straight, the sample cannot bulge), or ``"membrane"``: deposited and
+    consolidated in that cylinder, then sheared in a flexible membrane
+    (:class:`rockfill.dem.membrane.FlexibleMembrane`: σ_3 as forces on the outermost balls,
+    so the sample may bulge and a shear band may run out through its side). The width (the cylinder's diameter)
     follows from the balls' volume so that the deposited sample is about ``slenderness``
     times as high as it is wide (the lab's 300 × 600 mm specimens: 2).
     """
 
-    shape: Literal["box", "cylinder"] = "box"
+    shape: Literal["box", "cylinder", "membrane"] = "box"
     nominal_diameter: float = Field(10e-3, gt=0)
     n_balls: int = Field(1000, ge=8, le=100000)
     d_min: float | None = Field(None, gt=0)
@@ -72,7 +75,14 @@ class TriaxialLoadingConfig(ConfigModel):
     then restore friction and consolidate to σ_3 (a dense sample, as the lab's specimens
     compacted to D_r = 0.9; pressed frictionless to a high σ_3 the near-uniform balls order
     into a crystal); false: restore friction first and consolidate to σ_3 with it, as the
-    oedometer does (a looser sample).
+    oedometer does (a looser sample). ``sample.shape = "membrane"``: ``membrane_cell``, the
+    membrane's ring height over the initial d_50; ``membrane_every``, steps between two updates
+    of its forces; ``membrane_platen_friction`` [rad], the platens' friction angle once the
+    membrane holds σ_3 (default the balls' ``friction_angle``: rough platens, as the lab's
+    porous stones). Between frictionless platens a sample of spheres in the membrane does not
+    settle: 500 balls of 10 mm at 300 kPa peaked at 2 % axial strain, then the readings from
+    6 % on did not settle and the deviator fell below zero by 7 %; with rough platens the same
+    sample peaks at 4 % and barrels.
     """
 
     deposit_gravity: float = Field(9.81, gt=0)
@@ -93,6 +103,9 @@ class TriaxialLoadingConfig(ConfigModel):
     check_every: int = Field(200, ge=1)
     area_every: int = Field(50, ge=1)
     max_hold_time: float = Field(0.5, gt=0)
+    membrane_cell: float = Field(1.0, ge=0.5, le=4.0)
+    membrane_every: int = Field(50, ge=1)
+    membrane_platen_friction: float | None = Field(None, ge=0, lt=math.pi / 2)
 
     @model_validator(mode="after")
     def _order(self):

@@ -1,8 +1,13 @@
-"""The triaxial test on a cylindrical sample (``sample.shape = "cylinder"``): a radius servo holds σ_3.
+"""The triaxial test on a cylindrical sample: a radius servo holds σ_3 (``sample.shape = "cylinder"``),
+or the same sample is sheared in a flexible membrane (``"membrane"``).
 
 Checks that the cylinder consolidates the sample isotropically, holds σ_3 through the shear and
 through breakage, that its volumetric strain is the one its void ratio gives, and that a resumed
-run is the uninterrupted one (the cylinder's radius and servo state are in the checkpoint).
+run is the uninterrupted one (the cylinder's radius and servo state are in the checkpoint). The
+membrane sample shares the cylinder's deposit; the membrane holds σ_3 through the shear and the
+breakage, the sample barrels between its rough platens, its ε_v is the one the void ratio of the
+volume the membrane encloses gives, the rigid cylinder is out of play, and a resumed run is the
+uninterrupted one (the membrane's forces are in the checkpoint).
 """
 
 import math
@@ -13,7 +18,7 @@ import pytest
 
 from rockfill.config import with_overrides
 from rockfill.experiments.packing import place_in_cylinder
-from rockfill.experiments.triaxial import TriaxialTest
+from rockfill.experiments.triaxial import CYLINDER_WALL, TriaxialTest
 from rockfill.experiments.triaxial_config import TriaxialConfig
 
 #: as test_triaxial.SMALL, in a cylinder (150 balls of 10 mm: about 4.5 balls across)
@@ -21,6 +26,9 @@ SMALL = {"sample.shape": "cylinder", "sample.n_balls": 150, "loading.deposit_gra
          "loading.inertial_number": 1e-3, "loading.strain_increment": 0.01, "loading.final_strain": 0.03,
          "breakage.enabled": True, "breakage.q_s": 10e6, "loading.confining_stress": 1e6,
          "breakage.quiet_time": 2e-4, "breakage.expansion_time": 2.19e-5}
+#: the same sample sheared in the membrane; weaker balls, so that one breaks in the shear (at
+#: q_s = 10 MPa none does)
+MEMBRANE = {**SMALL, "sample.shape": "membrane", "breakage.q_s": 7e6}
 
 
 @pytest.fixture(scope="module")
@@ -28,6 +36,15 @@ def run(tmp_path_factory):
     deposit = tmp_path_factory.mktemp("cyl_deposit")
     ck = tmp_path_factory.mktemp("cyl_ck")
     cfg = with_overrides(TriaxialConfig(), SMALL)
+    test = TriaxialTest(cfg)
+    return cfg, test.run(deposit_cache=deposit, checkpoint=ck), deposit, ck, test
+
+
+@pytest.fixture(scope="module")
+def membrane_run(run, tmp_path_factory):
+    deposit = run[2]  # the cylinder's deposit, the same key
+    ck = tmp_path_factory.mktemp("mem_ck")
+    cfg = with_overrides(TriaxialConfig(), MEMBRANE)
     test = TriaxialTest(cfg)
     return cfg, test.run(deposit_cache=deposit, checkpoint=ck), deposit, ck, test
 
@@ -71,13 +88,56 @@ def test_the_cylinders_volumetric_strain_agrees_with_its_void_ratio(run):
     assert np.allclose(1 - (1 + c["e"]) / (1 + c["e"].iloc[0]), c["eps_v"], rtol=0, atol=2e-4)
 
 
-def test_a_resumed_cylinder_run_is_the_uninterrupted_one(run, tmp_path):
-    cfg, full, deposit, _, _ = run
+@pytest.mark.parametrize("which", ["run", "membrane_run"])
+def test_a_resumed_cylinder_or_membrane_run_is_the_uninterrupted_one(which, request, tmp_path):
+    cfg, full, deposit, _, _ = request.getfixturevalue(which)
     ck = tmp_path / "ck"
     first = TriaxialTest(cfg).run(deposit_cache=deposit, checkpoint=ck, max_readings=1)
     assert len(first.curve) == 2
     rest = TriaxialTest(cfg).run(checkpoint=ck, resume=True)
     cols = [k for k in full.curve.columns if not k.startswith("wall")]
-    # bit for bit, the radius and the servo's state carried by the checkpoint
+    # bit for bit, the radius and the servo's state (the membrane's forces) carried by the checkpoint
     pd.testing.assert_frame_equal(rest.curve[cols], full.curve[cols], check_exact=True)
     assert np.array_equal(rest.diameters, full.diameters)
+
+
+def test_a_membrane_sample_shares_the_cylinders_deposit():
+    cyl = with_overrides(TriaxialConfig(), SMALL)
+    mem = with_overrides(TriaxialConfig(), MEMBRANE)
+    assert TriaxialTest(cyl).deposit_key() == TriaxialTest(mem).deposit_key()
+
+
+def test_the_membrane_holds_sigma_3_through_shear_and_breakage(membrane_run):
+    cfg, res, _, _, test = membrane_run
+    c = res.curve
+    s3 = cfg.loading.confining_stress
+    # reading 0: consolidated isotropically, the membrane closed round the sample
+    assert abs(c["sigma_1"].iloc[0] - s3) < cfg.loading.stress_tolerance * s3
+    # the pressure its forces stand for: σ_3 but for the balls that moved since its last update
+    assert np.all(np.abs(c["sigma_3"] - s3) < 0.01 * s3)
+    assert (c["membrane_balls"] > 0.25 * c["n_particles"]).all()
+    # the sample barrels between its rough platens as it is sheared
+    assert c["bulge"].iloc[-1] > c["bulge"].iloc[0]
+    assert np.allclose(c["eps_a"], [0.0, 0.01, 0.02, 0.03], atol=1e-12, rtol=0)
+    assert c["settled"].all()
+    assert c["q"].iloc[1] > 0.2 * s3
+    # the rigid cylinder stands clear: no ball touches it
+    assert not np.any(test.scene.wall_contacts.j == CYLINDER_WALL)
+    hit = c[(c["broken"] > 0) & (c["reading"] > 0)]
+    assert len(hit) and np.all(np.abs(hit["sigma_3_after_breakage"] - s3) < 0.05 * s3)
+    v0 = math.pi / 6 * (res.initial_diameters ** 3).sum()
+    assert np.allclose(c["solid_volume"], v0, rtol=1e-12, atol=0)
+
+
+def test_the_membranes_volumetric_strain_agrees_with_its_void_ratio(membrane_run):
+    _, res, _, _, test = membrane_run
+    c = res.curve
+    # V = V_s (1 + e) with V the membrane's volume: the solid volume (cut by the platens only) is
+    # conserved through the breakage, so ε_v and e tell the same story
+    assert abs(c["eps_v"].iloc[-1]) > 1e-3
+    assert np.allclose(1 - (1 + c["e"]) / (1 + c["e"].iloc[0]), c["eps_v"], rtol=0, atol=2e-4)
+    # the membrane wraps the balls that touched the cylinder: at reading 0 the mean diameter of the
+    # volume it encloses is within a few percent of the cylinder's at the end of the consolidation
+    # (the cylinder was then moved out to three times that)
+    d_cyl = 2.0 * test.scene.walls[CYLINDER_WALL].radius / 3.0
+    assert 0.93 * d_cyl < c["width_x"].iloc[0] < 1.02 * d_cyl
