@@ -88,12 +88,6 @@ class MembraneCells:
         """Each ring's radius [m]: of the circle of its hull's area (its profile up the sample)."""
         return np.sqrt(self.ring_area / math.pi)
 
-    def stress_of(self, force) -> float:
-        """The pressure [Pa] that ``force`` (N, 3 on the carrying rows) stands for here: ``−Σ F·q / (2 V)``."""
-        f = np.asarray(force, float)
-        work = float((f[:, 0] * self.outer[:, 0] + f[:, 1] * self.outer[:, 1]).sum())
-        return -work / (2.0 * self.volume)
-
 
 @dataclass
 class FlexibleMembrane:
