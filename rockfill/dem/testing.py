@@ -1,10 +1,11 @@
-"""Small scene factories for tests, examples and benchmarks (random packs, boxes of planes)."""
+"""Small scene factories for tests, examples and benchmarks (random packs, boxes of planes), and the
+bursts-versus-single-steps-versus-resume check that every feature of the step must pass."""
 
 from __future__ import annotations
 
 import numpy as np
 
-from rockfill.dem import LinearLaw, Material, Scene, plane
+from rockfill.dem import LinearLaw, Material, Scene, load_checkpoint, plane, save_checkpoint
 
 
 def random_spheres(n, box, rmin, rmax, seed, max_tries=200000):
@@ -55,3 +56,27 @@ def lattice_spheres(nx, spacing, radius, jitter, seed):
     pos = np.array(np.meshgrid(g, g, g, indexing="ij")).reshape(3, -1).T
     rad = radius * (1.0 + jitter * rng.uniform(-1.0, 1.0, pos.shape[0]))
     return pos, rad
+
+
+def assert_bursts_steps_and_resume_agree(make, checkpoint, arrays, *, steps=3000, more=2000, on_resume=None):
+    """Check that a scene runs the same in single steps, in bursts and after a checkpoint resume.
+
+    ``make(max_burst)`` builds the scene (with ``max_burst`` set); ``arrays(scene)`` returns the
+    arrays compared bit for bit. Two scenes run ``steps`` steps, one step per kernel call and in
+    bursts; the burst one is saved to ``checkpoint``; the single-step one runs ``more`` steps, and
+    so does the scene loaded back, after ``on_resume(saved, loaded)`` (re-attach recorders, check
+    what the checkpoint carried). Raises ``AssertionError`` naming the first array that differs.
+    """
+    a, b = make(1), make(1000)
+    a.run(steps)
+    b.run(steps)
+    for k, (x, y) in enumerate(zip(arrays(a), arrays(b))):
+        assert np.array_equal(x, y), f"array {k} differs between single steps and bursts"
+    save_checkpoint(b, checkpoint)
+    a.run(more)
+    c = load_checkpoint(checkpoint)
+    if on_resume is not None:
+        on_resume(b, c)
+    c.run(more)
+    for k, (x, y) in enumerate(zip(arrays(a), arrays(c))):
+        assert np.array_equal(x, y), f"array {k} differs between the straight run and the resumed one"

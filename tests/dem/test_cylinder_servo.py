@@ -10,7 +10,8 @@ import math
 import numpy as np
 import pytest
 
-from rockfill.dem import LinearLaw, Material, Scene, Servo, cylinder, load_checkpoint, save_checkpoint
+from rockfill.dem import LinearLaw, Material, Scene, Servo, cylinder
+from rockfill.dem.testing import assert_bursts_steps_and_resume_agree
 from rockfill.dem.walls import DRIVE_PUSH
 from rockfill.errors import InputError
 
@@ -55,23 +56,13 @@ def test_the_ring_closes_until_it_pushes_with_its_target_and_the_balls_carry_it_
 
 
 def test_a_servo_cylinder_runs_the_same_in_bursts_single_steps_and_after_a_resume(tmp_path):
-    runs = []
-    for max_burst in (1, 1000):
-        s, k, _ = _three_balls(2e3, max_burst=max_burst)
-        s.run(3000)
-        runs.append(s)
-    a, b = runs
-    assert np.array_equal(a.particles.pos, b.particles.pos)
-    assert np.array_equal(a.wall_arrays.radius, b.wall_arrays.radius)
-    assert np.array_equal(a.wall_arrays.drive, b.wall_arrays.drive)
-    save_checkpoint(b, tmp_path / "c.npz")
-    a.run(2000)
-    c = load_checkpoint(tmp_path / "c.npz")
-    assert c.walls[k].servo == b.walls[k].servo
-    c.run(2000)
-    assert np.array_equal(a.particles.pos, c.particles.pos)
-    assert np.array_equal(a.wall_arrays.radius, c.wall_arrays.radius)
-    assert np.array_equal(a.wall_arrays.drive, c.wall_arrays.drive)
+    def same_servo(saved, loaded):
+        k = len(saved.walls) - 1
+        assert loaded.walls[k].servo == saved.walls[k].servo
+
+    assert_bursts_steps_and_resume_agree(
+        lambda max_burst: _three_balls(2e3, max_burst=max_burst)[0], tmp_path / "c.npz",
+        lambda s: (s.particles.pos, s.wall_arrays.radius, s.wall_arrays.drive), on_resume=same_servo)
 
 
 def test_a_servo_on_an_endless_cylinder_needs_an_area():

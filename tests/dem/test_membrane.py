@@ -13,8 +13,9 @@ import numpy as np
 import pytest
 
 from rockfill.breakage.processor import compute_sphere_stresses, unbalanced_force_ratio
-from rockfill.dem import LinearLaw, Material, Scene, load_checkpoint, plane, save_checkpoint
+from rockfill.dem import LinearLaw, Material, Scene, plane
 from rockfill.dem.membrane import FlexibleMembrane
+from rockfill.dem.testing import assert_bursts_steps_and_resume_agree
 from rockfill.errors import InputError
 
 R_BALL = 0.005
@@ -123,22 +124,17 @@ def test_the_membrane_squeezes_three_balls_into_the_statics_of_its_pressure():
 
 
 def test_a_membrane_run_is_the_same_in_bursts_single_steps_and_after_a_resume(tmp_path):
-    runs = []
-    for max_burst in (1, 1000):
-        s, m = _three_balls()
+    def make(max_burst):
+        s, _ = _three_balls()
         s.max_burst = max_burst
-        s.run(3010)
-        runs.append(s)
-    a, b = runs
-    assert np.array_equal(a.particles.pos, b.particles.pos)
-    assert np.array_equal(a.particles.ext_force, b.particles.ext_force)
-    save_checkpoint(b, tmp_path / "c.npz")
-    a.run(2000)
-    c = load_checkpoint(tmp_path / "c.npz")
-    c.add_recorder(FlexibleMembrane(SIGMA, 0, 1, cell=4 * R_BALL).apply, 20)
-    c.run(2000)
-    assert np.array_equal(a.particles.pos, c.particles.pos)
-    assert np.array_equal(a.particles.ext_force, c.particles.ext_force)
+        return s
+
+    def reattach(saved, loaded):  # the membrane is a recorder: the caller adds it again
+        loaded.add_recorder(FlexibleMembrane(SIGMA, 0, 1, cell=4 * R_BALL).apply, 20)
+
+    # 3010 steps: the checkpoint falls between two updates of the membrane
+    assert_bursts_steps_and_resume_agree(make, tmp_path / "c.npz", lambda s: (s.particles.pos, s.particles.ext_force),
+                                         steps=3010, on_resume=reattach)
 
 
 def test_bad_membranes_and_radii_are_named():

@@ -13,7 +13,7 @@ import pytest
 
 from rockfill.dem import (DeadLoad, LinearLaw, Material, Scene, Servo, Vibration, disc, load_checkpoint, plane,
                           save_checkpoint)
-from rockfill.dem.testing import lattice_spheres
+from rockfill.dem.testing import assert_bursts_steps_and_resume_agree, lattice_spheres
 from rockfill.dem.walls import DRIVE_SPEED
 from rockfill.errors import InputError, SimulationError
 
@@ -110,25 +110,19 @@ def test_a_dead_load_comes_to_rest_carrying_its_force():
 def test_driven_walls_run_the_same_in_bursts_single_steps_and_after_a_resume(tmp_path, threads):
     if threads > numba.config.NUMBA_NUM_THREADS:
         pytest.skip("needs 2 threads")
-    runs = []
-    for max_burst in (1, 1000):
-        s, top = _loaded_column(DeadLoad(40.0, 40.0 / G), Vibration(2e-4, 2 * math.pi * 50, math.pi / 2),
-                                threads)
+    def make(max_burst):
+        s, _ = _loaded_column(DeadLoad(40.0, 40.0 / G), Vibration(2e-4, 2 * math.pi * 50, math.pi / 2), threads)
         s.max_burst = max_burst
-        s.run(3000)
-        runs.append(s)
-    a, b = runs
-    assert np.array_equal(a.particles.pos, b.particles.pos)
-    assert np.array_equal(a.wall_arrays.point, b.wall_arrays.point)
-    assert np.array_equal(a.wall_arrays.drive, b.wall_arrays.drive)
-    save_checkpoint(b, tmp_path / "c.npz")
-    a.run(2000)
-    c = load_checkpoint(tmp_path / "c.npz")
-    assert c.walls[top].vibration == b.walls[top].vibration and c.walls[top].load == b.walls[top].load
-    c.run(2000)
-    assert np.array_equal(a.particles.pos, c.particles.pos)
-    assert np.array_equal(a.wall_arrays.point, c.wall_arrays.point)
-    assert np.array_equal(a.wall_arrays.drive, c.wall_arrays.drive)
+        return s
+
+    def same_drives(saved, loaded):
+        top = len(saved.walls) - 1
+        assert loaded.walls[top].vibration == saved.walls[top].vibration
+        assert loaded.walls[top].load == saved.walls[top].load
+
+    assert_bursts_steps_and_resume_agree(make, tmp_path / "c.npz",
+                                         lambda s: (s.particles.pos, s.wall_arrays.point, s.wall_arrays.drive),
+                                         on_resume=same_drives)
 
 
 def test_a_vibrating_dead_load_presses_with_its_force_on_average():
