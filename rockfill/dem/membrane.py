@@ -6,24 +6,37 @@ Room: engine (boundary conditions). Knows spheres, their external forces and two
 A rigid wall keeps the sample's side straight; a lab specimen's rubber membrane lets it bulge
 and lets a shear band run out through it. :class:`FlexibleMembrane` stands in for the membrane
 as stress-controlled flexible boundaries do in DEM (cf. Cheung & O'Sullivan, Particuology,
-2008): the side of the sample between the bottom and the top platen is cut into ``n_z`` rings
-of height ``Δz`` (about ``cell``, a ball's diameter). In each ring every sphere has an outer
-point, ``R`` out from its centre away from the ring's centroid, and the membrane is the
-convex hull of those points: it rests on the outermost spheres and spans the dips between
-them, as a rubber sleeve under tension does (it cannot follow a ball down into a gap of the
-surface). Each hull edge of length ``L`` and outward normal ``n`` carries the pressure ``σ``
-over ``L Δz``: the force ``−σ L Δz n``, half on each of the two spheres at its ends, through
-their centres (no torque). The forces of a ring sum to zero (a closed polygon), the
-membrane's area is ``Δz Σ L`` and the volume it encloses ``Δz Σ A_hull``.
+2008). The side of the sample between the bottom and the top platen is cut into ``n_z``
+horizontal slices of height ``Δz`` (about ``cell``). A sphere counts in every slice its height
+``z ± R`` reaches into, as a disc of its full radius: the membrane, stretched up and down the
+sample, spans from one ball's equator to the next one's above or below and does not follow
+the waists between them. In each slice the membrane is the convex hull of those discs, as a
+rubber sleeve under tension rests on the outermost balls: along the outer common tangent from
+one disc to the next and round each disc along its arc. A uniform pressure ``σ`` on the hull
+pushes each disc on it through its centre (the membrane has no friction) with ``σ Δz`` times
+the chord of its stretch of membrane, from the middle of the span before it to the middle of
+the span after it, turned inwards: the pressure on its arc and, through the tension, half of
+each span's. So the forces of a slice sum to zero, and the sample's mean horizontal stress
+over the enclosed volume is σ (Green's theorem on the closed hull). The membrane's area is
+``Δz Σ perimeters`` and the volume it encloses ``Δz Σ areas``: the sample's volume, bulge and
+mean cross-section in a triaxial test.
 
-Measured stress: the pressure the forces stand for, ``σ_m = −Σ F·q / (2 V)`` over the
-carrying spheres (``q`` their outer points from their ring's centroid, ``V`` the enclosed
-volume: the divergence theorem, ``∮ q·n dl = 2 A``). It equals ``σ`` right after an update
-and drifts as the spheres move until the next one.
+The hulls are found from their support function: along ``directions`` equally spaced
+directions, the disc that reaches farthest (the discs from the outside in, up to the first
+that cannot reach past the hull so far, so that a slice costs about its outer ring of balls
+times ``directions``). A disc that holds the hull over less than the angle between two
+directions is missed there, and is then put in where it pokes out of the tangent between
+its neighbours: the hull of discs is exact (to rounding) from 8 directions on; more
+directions only find it sooner.
+
+Measured stress: the pressure the forces acting now stand for on the membrane of now,
+``σ_m = F·G / G·G`` with ``G`` the membrane's forces at unit pressure (the least-squares
+pressure); it equals ``σ`` right after an update and drifts as the spheres move until the
+next one.
 
 The forces are set by :meth:`FlexibleMembrane.apply` (a scene recorder: run it every few tens
 of steps) into ``scene.particles.ext_force``, which the integrator adds every step; the
-membrane owns that array (it overwrites it), and the platens' positions bound the rings.
+membrane owns that array (it overwrites it), and the platens' positions bound the slices.
 Between two updates the forces stand still; a fragment born in between carries none until the
 next. Everything is recomputed from the spheres at each update, so a run resumed from a
 checkpoint (which keeps ``ext_force``) goes on bit for bit, and the kernel does plain IEEE
@@ -50,43 +63,41 @@ class MembraneCells:
     Attributes
     ----------
     rows : ndarray (k,) int64
-        Rows of the spheres on a ring's hull (that carry the membrane), ascending.
+        Rows of the spheres on a slice's hull (that carry the membrane), ascending.
     force : ndarray (k, 3)
-        The force [N] on each of them at the membrane's pressure.
-    outer : ndarray (k, 2)
-        Their outer points from their ring's centroid [m].
+        The force [N] on each of them at the membrane's pressure (horizontal).
     dz : float
-        The rings' height [m].
-    ring_area, ring_perimeter : ndarray (n_z,)
-        Each ring's hull: area [m²] and perimeter [m] (0 where it holds under three spheres).
+        The slices' height [m].
+    slice_area, slice_perimeter : ndarray (n_z,)
+        Each slice's hull of discs: area [m²] and perimeter [m], bottom to top (0 where a slice
+        holds no sphere).
     """
 
     rows: np.ndarray
     force: np.ndarray
-    outer: np.ndarray
     dz: float
-    ring_area: np.ndarray
-    ring_perimeter: np.ndarray
+    slice_area: np.ndarray
+    slice_perimeter: np.ndarray
 
     @property
     def area(self) -> float:
         """The membrane's area [m²]."""
-        return self.dz * float(self.ring_perimeter.sum())
+        return self.dz * float(self.slice_perimeter.sum())
 
     @property
     def volume(self) -> float:
         """The volume [m³] it encloses between the platens."""
-        return self.dz * float(self.ring_area.sum())
+        return self.dz * float(self.slice_area.sum())
 
     @property
     def mean_radius(self) -> float:
         """The radius [m] of the upright cylinder of the same height and volume."""
-        return math.sqrt(self.volume / (math.pi * self.dz * self.ring_area.size))
+        return math.sqrt(self.volume / (math.pi * self.dz * self.slice_area.size))
 
     @property
-    def ring_radius(self) -> np.ndarray:
-        """Each ring's radius [m]: of the circle of its hull's area (its profile up the sample)."""
-        return np.sqrt(self.ring_area / math.pi)
+    def slice_radius(self) -> np.ndarray:
+        """Each slice's radius [m]: of the circle of its hull's area (the sample's profile)."""
+        return np.sqrt(self.slice_area / math.pi)
 
 
 @dataclass
@@ -98,16 +109,22 @@ class FlexibleMembrane:
     stress : float
         The membrane's pressure σ [Pa], > 0 (set :attr:`stress` to change it).
     bottom, top : int
-        Wall rows of the platens: planes with normals +z and −z; the rings span the gap.
+        Wall rows of the platens: planes with normals +z and −z; the slices span the gap.
     cell : float
-        Target height of a ring [m], about a ball's diameter: taller rings hull spheres that lie
-        above one another as if side by side, thinner ones hold few spheres each.
+        Target height of a slice [m]. A sphere counts in every slice it reaches into, so thin
+        slices lose none; they let a sphere's share of the membrane grow and shrink in steps of
+        ``cell`` as it moves up or down (a quarter of a ball's diameter is a good choice) and cost
+        about ``2R/cell`` hulls a sphere.
+    directions : int
+        Directions of the support function that finds each hull (≥ 8; the hull is the same for
+        any, only the time to find it differs).
     """
 
     stress: float
     bottom: int
     top: int
     cell: float
+    directions: int = 32
 
     def __post_init__(self):
         src = "FlexibleMembrane"
@@ -115,6 +132,9 @@ class FlexibleMembrane:
             raise InputError("must be > 0", source=src, field="stress", value=self.stress, allowed="σ > 0 [Pa]")
         if not (math.isfinite(self.cell) and self.cell > 0):
             raise InputError("must be > 0", source=src, field="cell", value=self.cell, allowed="a height > 0 [m]")
+        if not (isinstance(self.directions, (int, np.integer)) and self.directions >= 8):
+            raise InputError("too few directions", source=src, field="directions", value=self.directions,
+                             allowed="an integer ≥ 8")
 
     def _span(self, scene) -> tuple[float, float]:
         w = scene.wall_arrays
@@ -129,26 +149,25 @@ class FlexibleMembrane:
                              field="top", value=z1, allowed=f"> {z0:g} m")
         return z0, z1
 
-    def _hull(self, scene):
+    def _unit_forces(self, scene):
+        """The membrane of now at unit pressure: forces [N/Pa], on-hull flags, slice height, areas, perimeters."""
         p = scene.particles
         z0, z1 = self._span(scene)
         n_z = max(1, int(round((z1 - z0) / self.cell)))
         dz = (z1 - z0) / n_z
         n = p.n
-        force = np.empty((n, 3))
-        outer = np.empty((n, 2))
-        carrier = np.empty(n, np.bool_)
-        ring_area = np.empty(n_z)
-        ring_perimeter = np.empty(n_z)
-        membrane_hull(p.pos, p.radius, z0, dz, n_z, float(self.stress), force, outer, carrier, ring_area,
-                      ring_perimeter)
-        return force, outer, carrier, dz, ring_area, ring_perimeter
+        unit = np.empty((n, 3))
+        on_hull = np.empty(n, np.bool_)
+        area = np.empty(n_z)
+        perimeter = np.empty(n_z)
+        membrane_hull(p.pos, p.radius, z0, dz, n_z, int(self.directions), unit, on_hull, area, perimeter)
+        return unit, on_hull, dz, area, perimeter
 
     def cells(self, scene) -> MembraneCells:
         """The membrane's hulls, the spheres on them and their forces now (nothing is applied)."""
-        force, outer, carrier, dz, ring_area, ring_perimeter = self._hull(scene)
-        rows = np.flatnonzero(carrier)
-        return MembraneCells(rows, force[rows], outer[rows], dz, ring_area, ring_perimeter)
+        unit, on_hull, dz, area, perimeter = self._unit_forces(scene)
+        rows = np.flatnonzero(on_hull)
+        return MembraneCells(rows, float(self.stress) * unit[rows], dz, area, perimeter)
 
     def apply(self, scene) -> MembraneCells:
         """Set ``scene.particles.ext_force`` to the membrane's forces of now; returns the cells.
@@ -163,8 +182,7 @@ class FlexibleMembrane:
 
     def measured_stress(self, scene) -> float:
         """The pressure [Pa] the forces acting now (those of the last update, on whichever spheres)
-        stand for on the membrane of now: ``−Σ F·q / (2 V)`` over all spheres."""
-        _, outer, _, dz, ring_area, _ = self._hull(scene)
+        stand for on the membrane of now: ``F·G / G·G``, ``G`` its forces at unit pressure."""
+        unit = self._unit_forces(scene)[0]
         f = scene.particles.ext_force
-        work = float((f[:, 0] * outer[:, 0] + f[:, 1] * outer[:, 1]).sum())
-        return -work / (2.0 * dz * float(ring_area.sum()))
+        return float((f * unit).sum() / (unit * unit).sum())

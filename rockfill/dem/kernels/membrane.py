@@ -1,12 +1,12 @@
-"""Numba kernel of the flexible membrane: each ring's convex hull and the pressure on its corners.
+"""Numba kernel of the flexible membrane: each slice's hull of discs and the pressure it puts on them.
 
-Loops over spheres and rings only; the model, its parameters and its checks live in
-:mod:`rockfill.dem.membrane`.
+Loops over spheres, slices and directions only; the model, its parameters and its checks live
+in :mod:`rockfill.dem.membrane`.
 """
 
 from __future__ import annotations
 
-from math import floor, sqrt
+from math import atan2, ceil, cos, floor, pi, sin, sqrt
 
 import numpy as np
 
@@ -14,111 +14,201 @@ from rockfill.dem.kernels._jit import inline, kernel
 
 
 @inline
-def _turn(qx, qy, o, a, b):
-    """``(a − o) × (b − o)``: > 0 where ``o → a → b`` turns left."""
-    return (qx[a] - qx[o]) * (qy[b] - qy[o]) - (qy[a] - qy[o]) * (qx[b] - qx[o])
+def _tangent(pos, radius, a, b):
+    """Outward normal of the outer common tangent from disc ``a`` to disc ``b`` (counter-clockwise
+    round the hull) and whether it exists (neither disc holds the other)."""
+    ddx = pos[b, 0] - pos[a, 0]
+    ddy = pos[b, 1] - pos[a, 1]
+    dist = sqrt(ddx * ddx + ddy * ddy)
+    if dist <= abs(radius[a] - radius[b]):
+        return 0.0, 0.0, False
+    sb = (radius[a] - radius[b]) / dist
+    cb = sqrt(1.0 - sb * sb)
+    return (ddy * cb + ddx * sb) / dist, (-ddx * cb + ddy * sb) / dist, True
 
 
 @kernel
-def membrane_hull(pos, radius, z0, dz, n_z, stress, force, outer, carrier, ring_area, ring_perimeter):
-    """The membrane's forces and geometry, ring by ring (see :class:`rockfill.dem.membrane.FlexibleMembrane`).
+def membrane_hull(pos, radius, z0, dz, n_s, n_dir, unit_force, on_hull, slice_area, slice_perimeter):
+    """The membrane's geometry and its forces at unit pressure, slice by slice
+    (see :class:`rockfill.dem.membrane.FlexibleMembrane`).
 
-    A sphere belongs to ring ``floor((z − z0)/dz)`` (clipped to ``0 … n_z − 1``); its outer
-    point is ``c + R û`` with ``û`` the horizontal unit vector from the ring's centroid to its
-    centre. The ring's membrane is the convex hull of those points (Andrew's monotone chain,
-    counter-clockwise); each hull edge of length ``L`` and outward normal ``n`` takes the
-    pressure ``stress`` over ``L dz``, half on each of its two end spheres.
+    A sphere lies in every slice ``[z0 + k dz, z0 + (k+1) dz)`` that its height ``z ± R`` reaches
+    into (clipped to ``0 … n_s − 1``), as a disc of its full radius ``R``. The slice's membrane is
+    the convex hull of those discs: the discs on it are found, counter-clockwise, as the ones
+    farthest out along ``n_dir`` equally spaced directions (each disc from the outside in, up
+    to the first that cannot reach past the hull found so far), then any disc that pokes out of
+    the tangent between two of them is put in between; between two of them the membrane
+    runs along their outer common tangent and round each disc along its arc. A uniform pressure on
+    the stretch of membrane from the middle of the span before a disc to the middle of the span
+    after it pushes that disc, through its centre, with ``dz`` times that chord turned inwards
+    (the arc's share and half of each span's, carried by the membrane's tension).
 
-    Writes ``force`` (N, 3) [N] (zero off the hull), ``outer`` (N, 2) [m] (outer points from
-    the ring centroid), ``carrier`` (N,) (on a hull), ``ring_area`` (n_z,) [m²] and
-    ``ring_perimeter`` (n_z,) [m] of each hull (0 where a ring holds fewer than three spheres
-    or its points are all on a line).
+    Writes ``unit_force`` (N, 3) [N per Pa] (zero off the hull; horizontal), ``on_hull`` (N,),
+    ``slice_area`` (n_s,) [m²] and ``slice_perimeter`` (n_s,) [m] of each hull of discs (a single
+    disc is its own hull; 0 where a slice holds no sphere).
     """
     n = pos.shape[0]
-    ring = np.empty(n, np.int64)
-    count = np.zeros(n_z, np.int64)
-    cx = np.zeros(n_z)
-    cy = np.zeros(n_z)
+    lo = np.empty(n, np.int64)
+    hi = np.empty(n, np.int64)
+    count = np.zeros(n_s, np.int64)
     for i in range(n):
-        r = int(floor((pos[i, 2] - z0) / dz))
-        r = min(max(r, 0), n_z - 1)
-        ring[i] = r
-        count[r] += 1
-        cx[r] += pos[i, 0]
-        cy[r] += pos[i, 1]
-    for r in range(n_z):
-        if count[r] > 0:
-            cx[r] /= count[r]
-            cy[r] /= count[r]
-    # the rows of each ring together, in row order (a counting sort: the same on every run)
-    start = np.zeros(n_z + 1, np.int64)
-    for r in range(n_z):
-        start[r + 1] = start[r] + count[r]
-    fill = start[:n_z].copy()
-    rows = np.empty(n, np.int64)
+        a = int(floor((pos[i, 2] - radius[i] - z0) / dz))
+        b = int(ceil((pos[i, 2] + radius[i] - z0) / dz)) - 1
+        a = min(max(a, 0), n_s - 1)
+        b = min(max(b, 0), n_s - 1)
+        if b < a:
+            b = a
+        lo[i] = a
+        hi[i] = b
+        for k in range(a, b + 1):
+            count[k] += 1
+        unit_force[i, 0] = 0.0
+        unit_force[i, 1] = 0.0
+        unit_force[i, 2] = 0.0
+        on_hull[i] = False
+    # the rows of each slice together, in row order (a counting sort: the same on every run)
+    start = np.zeros(n_s + 1, np.int64)
+    for k in range(n_s):
+        start[k + 1] = start[k] + count[k]
+    fill = start[:n_s].copy()
+    rows = np.empty(start[n_s], np.int64)
     for i in range(n):
-        rows[fill[ring[i]]] = i
-        fill[ring[i]] += 1
-    qx = outer[:, 0]
-    qy = outer[:, 1]
-    for i in range(n):
-        dx = pos[i, 0] - cx[ring[i]]
-        dy = pos[i, 1] - cy[ring[i]]
-        rho = sqrt(dx * dx + dy * dy)
-        ux = 1.0
-        uy = 0.0
-        if rho > 0.0:
-            ux = dx / rho
-            uy = dy / rho
-        qx[i] = dx + radius[i] * ux
-        qy[i] = dy + radius[i] * uy
-        force[i, 0] = 0.0
-        force[i, 1] = 0.0
-        force[i, 2] = 0.0
-        carrier[i] = False
-    hull = np.empty(2 * n + 2, np.int64)
-    half = 0.5 * stress * dz
-    for r in range(n_z):
-        ring_area[r] = 0.0
-        ring_perimeter[r] = 0.0
-        m = count[r]
-        if m < 3:
+        for k in range(lo[i], hi[i] + 1):
+            rows[fill[k]] = i
+            fill[k] += 1
+    cos_t = np.empty(n_dir)
+    sin_t = np.empty(n_dir)
+    for j in range(n_dir):
+        cos_t[j] = cos(2.0 * pi * j / n_dir)
+        sin_t[j] = sin(2.0 * pi * j / n_dir)
+    support = np.empty(n_dir)
+    best = np.empty(n_dir, np.int64)
+    seq = np.empty(n_dir + n + 1, np.int64)
+    nx = np.empty(n_dir + n + 1)
+    ny = np.empty(n_dir + n + 1)
+    for k in range(n_s):
+        slice_area[k] = 0.0
+        slice_perimeter[k] = 0.0
+        m = count[k]
+        if m == 0:
             continue
-        sub = rows[start[r]:start[r + 1]]
-        # sorted by x, then y (two stable sorts)
-        sub = sub[np.argsort(qy[sub], kind="mergesort")]
-        sub = sub[np.argsort(qx[sub], kind="mergesort")]
-        k = 0
+        sub = rows[start[k]:start[k + 1]]
+        cx = 0.0
+        cy = 0.0
         for t in range(m):
-            while k >= 2 and _turn(qx, qy, hull[k - 2], hull[k - 1], sub[t]) <= 0.0:
-                k -= 1
-            hull[k] = sub[t]
-            k += 1
-        low = k + 1
-        for t in range(m - 2, -1, -1):
-            while k >= low and _turn(qx, qy, hull[k - 2], hull[k - 1], sub[t]) <= 0.0:
-                k -= 1
-            hull[k] = sub[t]
-            k += 1
-        h = k - 1  # the chain ends where it began
-        if h < 3:
+            cx += pos[sub[t], 0]
+            cy += pos[sub[t], 1]
+        cx /= m
+        cy /= m
+        reach = np.empty(m)
+        for t in range(m):
+            i = sub[t]
+            reach[t] = sqrt((pos[i, 0] - cx) ** 2 + (pos[i, 1] - cy) ** 2) + radius[i]
+        order = np.argsort(-reach, kind="mergesort")
+        for j in range(n_dir):
+            support[j] = -np.inf
+            best[j] = -1
+        floor_h = -np.inf  # the hull's nearest reach so far: a disc that reaches no farther adds nothing
+        for t in range(m):
+            if reach[order[t]] < floor_h:
+                break
+            i = sub[order[t]]
+            dx = pos[i, 0] - cx
+            dy = pos[i, 1] - cy
+            floor_h = np.inf
+            for j in range(n_dir):
+                h = dx * cos_t[j] + dy * sin_t[j] + radius[i]
+                if h > support[j]:
+                    support[j] = h
+                    best[j] = i
+                if support[j] < floor_h:
+                    floor_h = support[j]
+        # the discs on the hull, counter-clockwise, each once per stretch it holds
+        q = 0
+        for j in range(n_dir):
+            if q == 0 or best[j] != seq[q - 1]:
+                seq[q] = best[j]
+                q += 1
+        if q > 1 and seq[q - 1] == seq[0]:
+            q -= 1
+        # a disc between two directions can be missed (it pokes out of a long span by up to about
+        # the span's length times the directions' spacing): put each such disc into the hull
+        s = 0
+        while q > 1 and s < q:
+            a = seq[s]
+            b = seq[s + 1] if s + 1 < q else seq[0]
+            tx, ty, ok = _tangent(pos, radius, a, b)
+            far = -1
+            if ok:
+                lift = (pos[a, 0] - cx) * tx + (pos[a, 1] - cy) * ty + radius[a]
+                top = lift + 1e-12 * (abs(lift) + radius[a])
+                for t in range(m):  # from the outside in: a disc reaches no farther than its reach
+                    if reach[order[t]] <= top:
+                        break
+                    i = sub[order[t]]
+                    if i != a and i != b:
+                        h = (pos[i, 0] - cx) * tx + (pos[i, 1] - cy) * ty + radius[i]
+                        if h > top:
+                            top = h
+                            far = i
+            if far < 0:
+                s += 1
+                continue
+            for u in range(q, s + 1, -1):
+                seq[u] = seq[u - 1]
+            seq[s + 1] = far
+            q += 1
+        if q == 1:
+            r = radius[seq[0]]
+            slice_area[k] = pi * r * r
+            slice_perimeter[k] = 2.0 * pi * r
+            on_hull[seq[0]] = True
             continue
+        # the outward normal of the common tangent from disc seq[s] to disc seq[s+1]
+        for s in range(q):
+            a = seq[s]
+            b = seq[s + 1] if s + 1 < q else seq[0]
+            tx, ty, ok = _tangent(pos, radius, a, b)
+            if not ok:  # one disc holds the other (a fragment inside its parent): the direction between them
+                theta = 0.0
+                for j in range(n_dir):
+                    jn = j + 1 if j + 1 < n_dir else 0
+                    if best[j] == a and best[jn] == b:
+                        theta = 2.0 * pi * (j + 0.5) / n_dir
+                        break
+                tx = cos(theta)
+                ty = sin(theta)
+            nx[s] = tx
+            ny[s] = ty
         area = 0.0
         per = 0.0
-        for a in range(h):
-            i0 = hull[a]
-            i1 = hull[a + 1] if a + 1 < h else hull[0]
-            ex = qx[i1] - qx[i0]
-            ey = qy[i1] - qy[i0]
-            area += qx[i0] * qy[i1] - qx[i1] * qy[i0]
-            per += sqrt(ex * ex + ey * ey)
-            # −stress · L n dz with L n = (ey, −ex) outward on a counter-clockwise hull, half to each end
-            fx = -half * ey
-            fy = half * ex
-            force[i0, 0] += fx
-            force[i0, 1] += fy
-            force[i1, 0] += fx
-            force[i1, 1] += fy
-            carrier[i0] = True
-        ring_area[r] = 0.5 * area
-        ring_perimeter[r] = per
+        for s in range(q):
+            a = seq[s]
+            b = seq[s + 1] if s + 1 < q else seq[0]
+            c = seq[s + 2 - q] if s + 2 >= q else seq[s + 2]  # the disc after b
+            # tangent points: leaving a, reaching b; b's arc to where it leaves for c
+            ax = pos[a, 0] - cx + radius[a] * nx[s]
+            ay = pos[a, 1] - cy + radius[a] * ny[s]
+            bx = pos[b, 0] - cx + radius[b] * nx[s]
+            by = pos[b, 1] - cy + radius[b] * ny[s]
+            s1 = s + 1 if s + 1 < q else 0
+            b2x = pos[b, 0] - cx + radius[b] * nx[s1]
+            b2y = pos[b, 1] - cy + radius[b] * ny[s1]
+            reach_x = pos[c, 0] - cx + radius[c] * nx[s1]
+            reach_y = pos[c, 1] - cy + radius[c] * ny[s1]
+            area += ax * by - bx * ay + bx * b2y - b2x * by
+            per += sqrt((bx - ax) ** 2 + (by - ay) ** 2)
+            phi = atan2(nx[s] * ny[s1] - ny[s] * nx[s1], nx[s] * nx[s1] + ny[s] * ny[s1])
+            if phi < 0.0:
+                phi = phi + 2.0 * pi if phi < -1e-9 else 0.0
+            rb = radius[b]
+            area += rb * rb * (phi - sin(phi))  # twice the segment between the arc and its chord
+            per += rb * phi
+            # b's stretch: from the middle of span a→b to the middle of span b→c
+            hx = 0.5 * (b2x + reach_x) - 0.5 * (ax + bx)
+            hy = 0.5 * (b2y + reach_y) - 0.5 * (ay + by)
+            unit_force[b, 0] -= dz * hy
+            unit_force[b, 1] += dz * hx
+            on_hull[b] = True
+        slice_area[k] = 0.5 * area
+        slice_perimeter[k] = per
