@@ -515,13 +515,13 @@ class TriaxialTest:
         return done
 
     def _start_membrane(self, cell: float) -> None:
-        """Hand σ_3 from the rigid cylinder to the flexible membrane (rings of height ``cell`` [m]).
+        """Hand σ_3 from the rigid cylinder to the flexible membrane (slices of height ``cell`` [m]).
 
         The cylinder stops and is moved out to three times its radius, clear of any bulge, so
         that it loses its contacts and is never met again. The platens, the only walls left in
         play, become rough (``loading.membrane_platen_friction``, default the balls' friction
-        angle: the lab's porous stones); between frictionless platens the flexible sample has
-        nothing to hold its ends and did not settle (see the config). The membrane's forces are
+        angle: the lab's porous stones); between frictionless platens nothing holds a block that
+        slides off along a shear band, and a sample did not settle past 9 % (see the config). The membrane's forces are
         set now and every ``membrane_every`` steps from here on.
         """
         s = self.scene
@@ -536,7 +536,7 @@ class TriaxialTest:
         self.membrane.apply(s)
 
     def _attach_membrane(self, cell: float) -> None:
-        """The membrane of rings ``cell`` [m] high holds σ_3 from now on (a resumed run: its forces
+        """The membrane of slices ``cell`` [m] high holds σ_3 from now on (a resumed run: its forces
         of the last update come from the checkpoint)."""
         self.membrane = FlexibleMembrane(self.config.loading.confining_stress, BOTTOM, self.top, cell)
         self._membrane_cell = cell
@@ -567,9 +567,11 @@ class TriaxialTest:
         cn = count_scene_contacts(s, include_walls=True)
         q6, q6_avg = self.bulk_bond_order()
         if self.membrane is not None:
-            # the barrel: the widest ring against the two at the platens
+            # the barrel: the widest band a ball high against the two at the platens
             cells = self.membrane.cells(s)
-            rr = cells.ring_radius
+            rr = cells.slice_radius
+            band = min(rr.size, max(1, round(1.0 / c.loading.membrane_cell)))
+            rr = np.convolve(rr, np.full(band, 1.0 / band), mode="valid")
             extra = dict(extra, membrane_balls=int(cells.rows.size), bulge=float(rr.max() / (0.5 * (rr[0] + rr[-1])) - 1.0))
         rows["curve"].append(dict(reading=k, eps_target=eps_target, eps_a=(self._h0 - h) / self._h0,
                                   eps_v=(self._v0 - vol) / self._v0, q=st["sigma_1"] - st["sigma_3"],

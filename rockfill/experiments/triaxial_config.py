@@ -76,13 +76,16 @@ class TriaxialLoadingConfig(ConfigModel):
     compacted to D_r = 0.9; pressed frictionless to a high σ_3 the near-uniform balls order
     into a crystal); false: restore friction first and consolidate to σ_3 with it, as the
     oedometer does (a looser sample). ``sample.shape = "membrane"``: ``membrane_cell``, the
-    membrane's ring height over the initial d_50; ``membrane_every``, steps between two updates
+    height of the membrane's slices over the initial d_50 (a ball counts in every slice it
+    reaches into); ``membrane_every``, steps between two updates
     of its forces; ``membrane_platen_friction`` [rad], the platens' friction angle once the
     membrane holds σ_3 (default the balls' ``friction_angle``: rough platens, as the lab's
-    porous stones). Between frictionless platens a sample of spheres in the membrane does not
-    settle: 500 balls of 10 mm at 300 kPa peaked at 2 % axial strain, then the readings from
-    6 % on did not settle and the deviator fell below zero by 7 %; with rough platens the same
-    sample peaks at 4 % and barrels.
+    porous stones). Between frictionless platens a sample of spheres in the membrane holds only
+    so far: 500 balls of 10 mm at 300 kPa peaked at 4 % axial strain, q fell to a sixth of its
+    peak by 9 % and the readings at 9.5 and 10 % did not settle (the membrane's forces are
+    horizontal, and nothing but the platens holds a block sliding off along a shear band);
+    with rough platens the same sample peaks at 4.5 %, keeps 74 % of its peak at 10 % and
+    barrels.
     """
 
     deposit_gravity: float = Field(9.81, gt=0)
@@ -103,7 +106,7 @@ class TriaxialLoadingConfig(ConfigModel):
     check_every: int = Field(200, ge=1)
     area_every: int = Field(50, ge=1)
     max_hold_time: float = Field(0.5, gt=0)
-    membrane_cell: float = Field(1.0, ge=0.5, le=4.0)
+    membrane_cell: float = Field(0.25, ge=0.05, le=4.0)
     membrane_every: int = Field(50, ge=1)
     membrane_platen_friction: float | None = Field(None, ge=0, lt=math.pi / 2)
 

@@ -138,6 +138,7 @@ def test_the_membranes_volumetric_strain_agrees_with_its_void_ratio(membrane_run
     assert np.allclose(1 - (1 + c["e"]) / (1 + c["e"].iloc[0]), c["eps_v"], rtol=0, atol=2e-4)
     # the membrane wraps the balls that touched the cylinder: at reading 0 the mean diameter of the
     # volume it encloses is within a few percent of the cylinder's at the end of the consolidation
-    # (the cylinder was then moved out to three times that)
+    # (the cylinder was then moved out to three times that), and inside it: the membrane does not
+    # reach into the gaps between the balls that touched the cylinder's wall
     d_cyl = 2.0 * test.scene.walls[CYLINDER_WALL].radius / 3.0
-    assert 0.93 * d_cyl < c["width_x"].iloc[0] < 1.02 * d_cyl
+    assert 0.96 * d_cyl < c["width_x"].iloc[0] < d_cyl
