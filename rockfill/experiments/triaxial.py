@@ -520,8 +520,8 @@ class TriaxialTest:
         The cylinder stops and is moved out to three times its radius, clear of any bulge, so
         that it loses its contacts and is never met again. The platens, the only walls left in
         play, become rough (``loading.membrane_platen_friction``, default the balls' friction
-        angle: the lab's porous stones); between frictionless platens nothing holds a block that
-        slides off along a shear band, and a sample did not settle past 9 % (see the config). The membrane's forces are
+        angle: the lab's porous stones); between frictionless ones a sample twice as high as wide
+        leans over, as a column with free ends (see the config: make it squat). The membrane's forces are
         set now and every ``membrane_every`` steps from here on.
         """
         s = self.scene

@@ -80,12 +80,13 @@ class TriaxialLoadingConfig(ConfigModel):
     reaches into); ``membrane_every``, steps between two updates
     of its forces; ``membrane_platen_friction`` [rad], the platens' friction angle once the
     membrane holds σ_3 (default the balls' ``friction_angle``: rough platens, as the lab's
-    porous stones). Between frictionless platens a sample of spheres in the membrane holds only
-    so far: 500 balls of 10 mm at 300 kPa peaked at 4 % axial strain, q fell to a sixth of its
-    peak by 9 % and the readings at 9.5 and 10 % did not settle (the membrane's forces are
-    horizontal, and nothing but the platens holds a block sliding off along a shear band);
-    with rough platens the same sample peaks at 4.5 %, keeps 74 % of its peak at 10 % and
-    barrels.
+    porous stones). Frictionless platens (lubricated ends) want a squat sample, as in the lab
+    (``sample.slenderness = 1``, Rowe & Barden 1964): nothing then holds the sample's ends
+    sideways, and 500 balls of 10 mm at 300 kPa twice as high as wide leaned over as a column
+    with free ends (the top's centroid 47 mm beside the bottom's), q fell to a sixth of its peak
+    by 9 % and the readings at 9.5 and 10 % did not settle; as high as wide the same balls run
+    to 15 % and settle at every reading. With rough platens the slender sample peaks at 4.5 %,
+    keeps 74 % of its peak at 10 % and barrels.
     """
 
     deposit_gravity: float = Field(9.81, gt=0)

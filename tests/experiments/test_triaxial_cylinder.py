@@ -7,7 +7,8 @@ run is the uninterrupted one (the cylinder's radius and servo state are in the c
 membrane sample shares the cylinder's deposit; the membrane holds σ_3 through the shear and the
 breakage, the sample barrels between its rough platens, its ε_v is the one the void ratio of the
 volume the membrane encloses gives, the rigid cylinder is out of play, and a resumed run is the
-uninterrupted one (the membrane's forces are in the checkpoint).
+uninterrupted one (the membrane's forces are in the checkpoint). A squat membrane sample
+(H/D = 1) stands between frictionless platens.
 """
 
 import math
@@ -142,3 +143,24 @@ def test_the_membranes_volumetric_strain_agrees_with_its_void_ratio(membrane_run
     # reach into the gaps between the balls that touched the cylinder's wall
     d_cyl = 2.0 * test.scene.walls[CYLINDER_WALL].radius / 3.0
     assert 0.96 * d_cyl < c["width_x"].iloc[0] < d_cyl
+
+
+def test_a_squat_membrane_sample_stands_between_frictionless_platens(tmp_path):
+    # lubricated ends want H/D = 1, as in the lab: the sample then settles at every reading and its
+    # ends stay above one another (twice as high, the same balls lean over by 2 % axial strain,
+    # q < 0, the top fifth's centroid 20 mm beside the bottom fifth's: a column with free ends)
+    over = {**MEMBRANE, "loading.membrane_platen_friction": 0.0, "sample.slenderness": 1.0,
+            "loading.final_strain": 0.05, "breakage.enabled": False}
+    cfg = with_overrides(TriaxialConfig(), over)
+    test = TriaxialTest(cfg)
+    c = test.run(deposit_cache=tmp_path).curve
+    assert c["settled"].all()
+    assert (c["q"].iloc[1:] > 0.3 * cfg.loading.confining_stress).all()
+    p = test.scene.particles
+    z = p.pos[:, 2]
+    low, high = z < np.quantile(z, 0.2), z > np.quantile(z, 0.8)
+    offset = np.hypot(*(p.pos[high, :2].mean(axis=0) - p.pos[low, :2].mean(axis=0)))
+    assert offset < 0.5 * cfg.sample.nominal_diameter
+    # the platens are frictionless: nothing but the membrane holds the sample sideways
+    wc = test.scene.wall_contacts
+    assert wc.fn.size and np.abs(wc.shear_force).max() <= 1e-12 * wc.fn.max()
