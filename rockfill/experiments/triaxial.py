@@ -521,8 +521,8 @@ class TriaxialTest:
         that it loses its contacts and is never met again. The platens, the only walls left in
         play, become rough (``loading.membrane_platen_friction``, default the balls' friction
         angle: the lab's porous stones); between frictionless ones a sample twice as high as wide
-        leans over, as a column with free ends (see the config: make it squat). The membrane's forces are
-        set now and every ``membrane_every`` steps from here on.
+        leans over, as a column with free ends (see the config: make it squat). The membrane's
+        forces are set now and every ``membrane_every`` steps from here on.
         """
         s = self.scene
         c = self.config

@@ -110,7 +110,8 @@ def test_a_ball_counts_in_every_slice_it_reaches_into_and_the_membrane_wraps_a_l
     ring = _ring(rho, n)
     ring[0, 2] = 1.5 * R_BALL
     s = _scene(ring, R_BALL, 3.2 * R_BALL)
-    m = FlexibleMembrane(SIGMA, 0, 1, cell=1.07 * R_BALL)  # six slices of 1.067 R, from −3.2 R (no ball ends on a boundary)
+    # six slices of 1.067 R from −3.2 R: no ball ends on a slice's boundary
+    m = FlexibleMembrane(SIGMA, 0, 1, cell=1.07 * R_BALL)
     cells = m.apply(s)
     area, _ = _disc_hull(rho, n)
     a = cells.slice_area
