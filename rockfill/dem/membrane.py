@@ -185,4 +185,6 @@ class FlexibleMembrane:
         stand for on the membrane of now: ``F·G / G·G``, ``G`` its forces at unit pressure."""
         unit = self._unit_forces(scene)[0]
         f = scene.particles.ext_force
-        return float((f * unit).sum() / (unit * unit).sum())
+        gg = float((unit * unit).sum())
+        # NaN where no slice holds two discs: a lone disc is wrapped all round and pushed nowhere
+        return float((f * unit).sum()) / gg if gg > 0.0 else float("nan")

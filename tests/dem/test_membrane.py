@@ -244,6 +244,10 @@ def test_bad_membranes_and_radii_are_named():
     with pytest.raises(InputError, match="directions"):
         FlexibleMembrane(1e3, 0, 1, cell=1e-3, directions=4)
     s = _scene([[0.0, 0.0, 0.0]], R_BALL, R_BALL)
+    # a lone ball is wrapped all round: its volume, no push, and no pressure to measure
+    lone = FlexibleMembrane(1e3, 0, 1, cell=R_BALL)
+    assert lone.apply(s).volume == pytest.approx(2 * math.pi * R_BALL ** 3, rel=1e-12)
+    assert np.all(s.particles.ext_force == 0.0) and math.isnan(lone.measured_stress(s))
     with pytest.raises(InputError, match="top"):
         FlexibleMembrane(1e3, 0, 0, cell=1e-3).cells(s)  # the bottom platen faces up, not down
     with pytest.raises(InputError, match="radius"):
