@@ -27,7 +27,9 @@ that cannot reach past the hull so far, so that a slice costs about its outer ri
 times ``directions``). A disc that holds the hull over less than the angle between two
 directions is missed there, and is then put in where it pokes out of the tangent between
 its neighbours: the hull of discs is exact (to rounding) from 8 directions on; more
-directions only find it sooner.
+directions only find it sooner. Discs on one tangent to within rounding (rows of a lattice)
+go to the one the hull meets first along it, so the sweep never runs back along an edge; which
+discs in the middle of such a row carry the span then depends on rounding, the hull does not.
 
 Measured stress: the pressure the forces acting now stand for on the membrane of now,
 ``σ_m = F·G / G·G`` with ``G`` the membrane's forces at unit pressure (the least-squares

@@ -9,6 +9,7 @@ criteria), and for bursts, single steps and a checkpoint resume giving the same 
 """
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -21,6 +22,7 @@ from rockfill.errors import InputError
 
 R_BALL = 0.005
 SIGMA = 2e3
+DATA = Path(__file__).resolve().parents[1] / "data"
 
 
 def _scene(pos, radius, half_height):
@@ -127,8 +129,9 @@ def test_a_ball_counts_in_every_slice_it_reaches_into_and_the_membrane_wraps_a_l
 
 def _brute_disc_hull(c, r):
     """Area and perimeter of the hull of discs (centres c, radii r) by brute force, in numpy: the
-    outer tangents i → j that no disc crosses are its edges, taken in the order of their
-    normals, and the region swept from the origin along them and round the arcs between."""
+    outer tangents i → j that no disc crosses are its edges (of discs in a row on one, the two at
+    its ends), taken in the order of their normals, and the region swept from the origin along
+    them and round the arcs between."""
     n = len(r)
     edges = []
     for i in range(n):
@@ -143,6 +146,18 @@ def _brute_disc_hull(c, r):
             if np.all(c @ nrm + r <= c[i] @ nrm + r[i] + 1e-12 * R_BALL):
                 edges.append((math.atan2(nrm[1], nrm[0]), i, j, nrm))
     edges.sort()
+    # discs in a row on one tangent give an edge for every pair of them: keep the longest
+    merged = []
+    for e in edges:
+        if merged and e[0] - merged[-1][0] < 1e-9:
+            length = lambda f: math.hypot(*(c[f[2]] - c[f[1]]))  # noqa: E731
+            if length(e) > length(merged[-1]):
+                merged[-1] = e
+        else:
+            merged.append(e)
+    if len(merged) > 1 and merged[0][0] + 2 * math.pi - merged[-1][0] < 1e-9:
+        merged.pop()  # the same edge at −π and π
+    edges = merged
     twice_area = perimeter = 0.0
     for k, (alpha, i, j, nrm) in enumerate(edges):
         t1, t2 = c[i] + r[i] * nrm, c[j] + r[j] * nrm
@@ -178,6 +193,47 @@ def test_each_slice_is_the_hull_of_its_discs_whatever_the_directions(seed):
         assert np.allclose(c.force, cells[1024].force, rtol=1e-12, atol=1e-12 * np.abs(c.force).max())
     f = cells[8].force
     assert np.abs(f.sum(axis=0)).max() < 1e-12 * np.abs(f).sum()
+
+
+@pytest.mark.parametrize("directions", [8, 12, 32, 1024])
+def test_discs_in_a_row_on_the_hull_give_one_straight_span(directions):
+    # a square grid of equal discs: five on each side lie exactly on one tangent (ties of the
+    # support along the axes); the hull is the square of the centres grown by R, whatever the
+    # directions (a sweep that ran back along a side would wind round the hull twice)
+    g = (np.arange(7) - 3) * 2.5 * R_BALL
+    x, y = np.meshgrid(g, g)
+    pos = np.c_[x.ravel(), y.ravel(), np.zeros(x.size)]
+    s = _scene(pos, R_BALL, 1.05 * R_BALL)
+    cells = FlexibleMembrane(SIGMA, 0, 1, cell=2.1 * R_BALL, directions=directions).cells(s)
+    side = g[-1] - g[0]
+    assert cells.slice_area[0] == pytest.approx(side ** 2 + 4 * side * R_BALL + math.pi * R_BALL ** 2, rel=1e-12)
+    assert cells.slice_perimeter[0] == pytest.approx(4 * side + 2 * math.pi * R_BALL, rel=1e-12)
+    # only the rim carries the membrane, and its forces close
+    rim = (np.abs(pos[cells.rows, 0]) == g[-1]) | (np.abs(pos[cells.rows, 1]) == g[-1])
+    assert rim.all() and cells.rows.size >= 4
+    assert np.abs(cells.force.sum(axis=0)).max() < 1e-12 * np.abs(cells.force).sum()
+    # the right column's stretch of membrane runs from the middle of a bottom span to the middle
+    # of a top span, both on the lines y = ∓(side/2 + R): its push along −x is σ h (side + 2R)
+    m = FlexibleMembrane(SIGMA, 0, 1, cell=2.1 * R_BALL, directions=directions)
+    m.apply(s)
+    right = pos[:, 0] == g[-1]
+    push = s.particles.ext_force[right, 0].sum()
+    assert push == pytest.approx(-SIGMA * cells.dz * (side + 2 * R_BALL), rel=1e-12)
+
+
+@pytest.mark.parametrize("directions", [8, 32, 128, 1024])
+def test_a_sheared_lattice_whose_discs_tie_on_its_tangents_is_hulled_once_round(directions):
+    # a slice of an FCC cylinder a few steps into a run: rows of discs on one tangent to within
+    # rounding. A sweep that let such a tie go to a disc farther along the row than the next
+    # direction's ran back along it, and the hull wound round twice (area 2×, 8× at 1024 directions)
+    c = np.loadtxt(DATA / "membrane_slice_of_a_sheared_lattice.csv", delimiter=",", skiprows=3)
+    r = np.full(len(c), R_BALL)
+    s = _scene(np.c_[c, np.zeros(len(c))], r, 1.05 * R_BALL)
+    cells = FlexibleMembrane(SIGMA, 0, 1, cell=2.1 * R_BALL, directions=directions).cells(s)
+    area, perimeter = _brute_disc_hull(c, r)
+    assert cells.slice_area[0] == pytest.approx(area, rel=1e-12)
+    assert cells.slice_perimeter[0] == pytest.approx(perimeter, rel=1e-12)
+    assert np.abs(cells.force.sum(axis=0)).max() < 1e-12 * np.abs(cells.force).sum()
 
 
 def _three_balls(gap=2e-4):

@@ -82,6 +82,7 @@ def membrane_hull(pos, radius, z0, dz, n_s, n_dir, unit_force, on_hull, slice_ar
         cos_t[j] = cos(2.0 * pi * j / n_dir)
         sin_t[j] = sin(2.0 * pi * j / n_dir)
     support = np.empty(n_dir)
+    along = np.empty(n_dir)  # the winner's place along its tangent, counter-clockwise
     best = np.empty(n_dir, np.int64)
     seq = np.empty(n_dir + n + 1, np.int64)
     nx = np.empty(n_dir + n + 1)
@@ -108,9 +109,13 @@ def membrane_hull(pos, radius, z0, dz, n_s, n_dir, unit_force, on_hull, slice_ar
         for j in range(n_dir):
             support[j] = -np.inf
             best[j] = -1
+        # supports equal to within rounding (discs on one tangent, as in a lattice) go to the disc
+        # the hull meets first along that tangent, counter-clockwise: the one the direction just
+        # before would pick, so that the discs found never run back along an edge
+        tie = 1e-12 * reach[order[0]]
         floor_h = -np.inf  # the hull's nearest reach so far: a disc that reaches no farther adds nothing
         for t in range(m):
-            if reach[order[t]] < floor_h:
+            if reach[order[t]] < floor_h - tie:
                 break
             i = sub[order[t]]
             dx = pos[i, 0] - cx
@@ -118,9 +123,11 @@ def membrane_hull(pos, radius, z0, dz, n_s, n_dir, unit_force, on_hull, slice_ar
             floor_h = np.inf
             for j in range(n_dir):
                 h = dx * cos_t[j] + dy * sin_t[j] + radius[i]
-                if h > support[j]:
+                gain = h - support[j]
+                if gain > tie or (gain >= -tie and dy * cos_t[j] - dx * sin_t[j] < along[j]):
                     support[j] = h
                     best[j] = i
+                    along[j] = dy * cos_t[j] - dx * sin_t[j]
                 if support[j] < floor_h:
                     floor_h = support[j]
         # the discs on the hull, counter-clockwise, each once per stretch it holds
@@ -154,6 +161,8 @@ def membrane_hull(pos, radius, z0, dz, n_s, n_dir, unit_force, on_hull, slice_ar
             if far < 0:
                 s += 1
                 continue
+            if q + 1 >= seq.size:
+                break  # cannot happen on a hull (each disc goes in once); guards the buffer
             for u in range(q, s + 1, -1):
                 seq[u] = seq[u - 1]
             seq[s + 1] = far
