@@ -229,6 +229,14 @@ class TriaxialTest:
         self.top, self.sides = (CYLINDER_TOP, (CYLINDER_WALL,)) if self.cylindrical else (TOP, SIDES)
         #: the flexible membrane of a ``"membrane"`` sample, from the start of its shear
         self.membrane: FlexibleMembrane | None = None
+        lc = config.loading
+        if config.sample.shape == "membrane" and lc.membrane_platen_friction == 0.0 and config.sample.slenderness > 1.5:
+            import warnings
+
+            warnings.warn(f"triaxial test {config.name!r}: a membrane sample {config.sample.slenderness:g} times as "
+                          "high as wide between frictionless platens may lean over (nothing holds its ends "
+                          "sideways); lubricated ends want sample.slenderness = 1, as in the lab", RuntimeWarning,
+                          stacklevel=2)
 
     # ------------------------------------------------------------------ geometry and measures
     def widths(self) -> tuple[float, float]:

@@ -164,3 +164,15 @@ def test_a_squat_membrane_sample_stands_between_frictionless_platens(tmp_path):
     # the platens are frictionless: nothing but the membrane holds the sample sideways
     wc = test.scene.wall_contacts
     assert wc.fn.size and np.abs(wc.shear_force).max() <= 1e-12 * wc.fn.max()
+
+
+def test_a_slender_membrane_sample_between_frictionless_platens_is_warned_of():
+    slender = {**MEMBRANE, "loading.membrane_platen_friction": 0.0}
+    with pytest.warns(RuntimeWarning, match="lean over"):
+        TriaxialTest(with_overrides(TriaxialConfig(), slender))
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        TriaxialTest(with_overrides(TriaxialConfig(), {**slender, "sample.slenderness": 1.0}))
+        TriaxialTest(with_overrides(TriaxialConfig(), MEMBRANE))  # rough platens
