@@ -52,7 +52,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from rockfill.dem.kernels.membrane import membrane_hull
+from rockfill.dem.kernels.membrane import membrane_hull, membrane_outline
 from rockfill.errors import InputError
 
 __all__ = ["FlexibleMembrane", "MembraneCells"]
@@ -151,12 +151,16 @@ class FlexibleMembrane:
                              field="top", value=z1, allowed=f"> {z0:g} m")
         return z0, z1
 
+    def _slices(self, scene) -> tuple[float, float, int]:
+        """The bottom platen's height, the slices' height and their number."""
+        z0, z1 = self._span(scene)
+        n_z = max(1, int(round((z1 - z0) / self.cell)))
+        return z0, (z1 - z0) / n_z, n_z
+
     def _unit_forces(self, scene):
         """The membrane of now at unit pressure: forces [N/Pa], on-hull flags, slice height, areas, perimeters."""
         p = scene.particles
-        z0, z1 = self._span(scene)
-        n_z = max(1, int(round((z1 - z0) / self.cell)))
-        dz = (z1 - z0) / n_z
+        z0, dz, n_z = self._slices(scene)
         n = p.n
         unit = np.empty((n, 3))
         on_hull = np.empty(n, np.bool_)
@@ -164,6 +168,33 @@ class FlexibleMembrane:
         perimeter = np.empty(n_z)
         membrane_hull(p.pos, p.radius, z0, dz, n_z, int(self.directions), unit, on_hull, area, perimeter)
         return unit, on_hull, dz, area, perimeter
+
+    def outline(self, scene, points: int = 64) -> tuple[np.ndarray, np.ndarray]:
+        """The membrane's shape now, for pictures: each slice's hull of discs as a polygon.
+
+        Parameters
+        ----------
+        scene : Scene
+        points : int
+            Points per slice (≥ 8): where the hull's support lines at ``points`` equally spaced
+            outward normals touch it, counter-clockwise from +x. The polygon is inscribed in the
+            hull (its corners lie on the hull's boundary) and closes on it as ``points`` grows.
+
+        Returns
+        -------
+        z_edges : ndarray (n_z + 1,)
+            The slices' bounds [m], bottom platen to top platen.
+        rings : ndarray (n_z, points, 2)
+            The polygon of each slice [m] (x, y); NaN where a slice holds no sphere.
+        """
+        if not (isinstance(points, (int, np.integer)) and points >= 8):
+            raise InputError("too few points", source="FlexibleMembrane.outline", field="points", value=points,
+                             allowed="an integer ≥ 8")
+        p = scene.particles
+        z0, dz, n_z = self._slices(scene)
+        rings = np.empty((n_z, int(points), 2))
+        membrane_outline(p.pos, p.radius, z0, dz, n_z, rings)
+        return z0 + dz * np.arange(n_z + 1), rings
 
     def cells(self, scene) -> MembraneCells:
         """The membrane's hulls, the spheres on them and their forces now (nothing is applied)."""

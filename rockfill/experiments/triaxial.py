@@ -595,7 +595,7 @@ class TriaxialTest:
                               for r in gradation_rows(k, 0.0, d, true_mass, self._sieves)]
 
     def _vtk(self, k):
-        from rockfill.dem.io.vtk import VtkSeriesWriter, cylinder_surface, plane_surface
+        from rockfill.dem.io.vtk import VtkSeriesWriter, cylinder_surface, plane_surface, slice_bands_surface
 
         if self._vtk_writer is None:
             self._vtk_writer = VtkSeriesWriter(Path(self.config.output.directory) / "vtk", "triaxial",
@@ -618,6 +618,8 @@ class TriaxialTest:
                 walls.append(cylinder_surface(centre, w.axis[j], float(w.radius[j]), self.height()))
             else:
                 walls.append(plane_surface(centre, w.axis[j], size if j in self.sides else 1.05 * max(self.widths())))
+        if self.membrane is not None:
+            walls.append(slice_bands_surface(*self.membrane.outline(s)))  # the last surface
         gen = self.processor.generations() if self.processor else np.zeros(p.n, np.int64)
         fields = dict(generation=gen, strength=p.strength, q6=self.bond_order()[0])
         if self.membrane is not None:

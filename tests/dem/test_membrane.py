@@ -2,7 +2,8 @@
 
 Pinned against its geometry in closed form (a ring of balls round two inner ones: the hull of
 their discs, its area, perimeter and the chord each ball carries; a ring with gaps that the
-hull spans; balls counted in every slice they reach into), against statics (three balls
+hull spans; balls counted in every slice they reach into; the outline drawn in VTK frames, on
+each slice's hull), against statics (three balls
 squeezed by the membrane: each carries σ Δz √3 (R + ρ/2) a slice, each contact F_w/√3), for
 the membrane as one more contact of the spheres it holds (stress and CN of the breakage
 criteria), and for bursts, single steps and a checkpoint resume giving the same run bit for bit.
@@ -234,6 +235,45 @@ def test_a_sheared_lattice_whose_discs_tie_on_its_tangents_is_hulled_once_round(
     assert cells.slice_area[0] == pytest.approx(area, rel=1e-12)
     assert cells.slice_perimeter[0] == pytest.approx(perimeter, rel=1e-12)
     assert np.abs(cells.force.sum(axis=0)).max() < 1e-12 * np.abs(cells.force).sum()
+
+
+def test_the_outline_touches_each_slices_hull_of_discs_and_closes_on_it():
+    # the random cloud of discs of the test above, and the ring with a lifted ball: each outline
+    # point is where the hull's support line at its normal touches it (on a disc's rim, inside no
+    # disc), the polygon is inscribed in the exact hull and closes on it with more points, and a
+    # slice with no sphere has none
+    rng = np.random.default_rng(0)
+    n = 60
+    r = rng.uniform(0.2, 1.0, n) * R_BALL
+    ang = rng.uniform(0, 2 * math.pi, n)
+    rho = 8 * R_BALL * np.sqrt(rng.uniform(0, 1, n))
+    pos = np.c_[rho * np.cos(ang), rho * np.sin(ang), np.zeros(n)]
+    s = _scene(pos, r, 1.05 * R_BALL)
+    m = FlexibleMembrane(SIGMA, 0, 1, cell=2.1 * R_BALL)
+    exact = m.cells(s).slice_area[0]
+    areas = []
+    for points in (16, 64, 4096):
+        z, rings = m.outline(s, points=points)
+        assert z.tolist() == [-1.05 * R_BALL, 1.05 * R_BALL] and rings.shape == (1, points, 2)
+        ring = rings[0]
+        u = np.c_[np.cos(2 * math.pi * np.arange(points) / points), np.sin(2 * math.pi * np.arange(points) / points)]
+        support = (pos[:, :2] @ u.T + r[:, None]).max(axis=0)
+        assert np.allclose(np.einsum("ij,ij->i", ring, u), support, rtol=0, atol=1e-15)
+        gap = np.linalg.norm(ring[:, None, :] - pos[None, :, :2], axis=2) - r[None, :]
+        assert np.allclose(gap.min(axis=1), 0.0, rtol=0, atol=1e-15)
+        x, y = ring.T
+        areas.append(0.5 * float(np.sum(x * np.roll(y, -1) - np.roll(x, -1) * y)))
+    assert areas[0] < areas[1] < areas[2] < exact and areas[2] == pytest.approx(exact, rel=1e-5)
+    ring = _ring(0.04, 12)
+    ring[0, 2] = 1.5 * R_BALL
+    s = _scene(ring, R_BALL, 3.2 * R_BALL)
+    z, rings = FlexibleMembrane(SIGMA, 0, 1, cell=1.07 * R_BALL).outline(s, points=32)
+    assert np.allclose(z, np.linspace(-3.2 * R_BALL, 3.2 * R_BALL, 7), rtol=0, atol=1e-18)
+    assert np.isnan(rings[:2]).all() and np.isfinite(rings[2:]).all()
+    lone = rings[4] - ring[0, :2]  # the lifted ball alone: its rim
+    assert np.allclose(np.hypot(*lone.T), R_BALL, rtol=1e-12) and np.array_equal(rings[5], rings[4])
+    with pytest.raises(InputError, match="points"):
+        FlexibleMembrane(SIGMA, 0, 1, cell=R_BALL).outline(s, points=4)
 
 
 def _three_balls(gap=2e-4):

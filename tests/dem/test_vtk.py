@@ -60,6 +60,29 @@ def test_wall_surfaces_geometry_and_fields(tmp_path):
     np.testing.assert_array_equal(mesh.cell_data["force"][0], force[wid])
 
 
+def test_slice_bands_stack_into_one_surface_and_skip_empty_slices(tmp_path):
+    # squares of side a then b, a slice with no polygon, then a square again: two bands joined by
+    # a flat strip (the ring between the squares), and a lone band above the gap
+    a, b = 0.02, 0.03
+    square = lambda side: 0.5 * side * np.array([[1, 1], [-1, 1], [-1, -1], [1, -1]])  # noqa: E731
+    z = np.array([0.0, 0.01, 0.025, 0.03, 0.04])
+    rings = np.stack([square(a), square(b), np.full((4, 2), np.nan), square(a)])
+    surf = vtk.slice_bands_surface(z, rings)
+    p = surf.points[surf.triangles]
+    area = 0.5 * np.linalg.norm(np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]), axis=1).sum()
+    assert len(surf.points) == 3 * 8 and len(surf.triangles) == 3 * 8 + 8
+    assert area == pytest.approx(4 * a * 0.01 + 4 * b * 0.015 + (b * b - a * a) + 4 * a * 0.01, rel=1e-12)
+    assert set(np.round(surf.points[:, 2], 12)) == {0.0, 0.01, 0.025, 0.03, 0.04}
+    mesh = meshio.read(vtk.write_walls_vtu(tmp_path / "m.vtu", [surf]))
+    assert len(mesh.cells_dict["triangle"]) == len(surf.triangles)
+    with pytest.raises(InputError, match="z_edges"):
+        vtk.slice_bands_surface(z[::-1], rings)
+    with pytest.raises(InputError, match="rings"):
+        vtk.slice_bands_surface(z, rings[:, :2])
+    with pytest.raises(InputError, match="finite"):
+        vtk.slice_bands_surface(z[:2], np.full((1, 4, 2), np.nan))
+
+
 def test_series_pvd_lists_frames_and_resumes(tmp_path):
     pos = np.array([[0.0, 0, 0], [1, 0, 0]])
     walls = [vtk.plane_surface([0, 0, -0.5], [0, 0, 1], 3.0)]

@@ -7,8 +7,8 @@ run is the uninterrupted one (the cylinder's radius and servo state are in the c
 membrane sample shares the cylinder's deposit; the membrane holds σ_3 through the shear and the
 breakage, the sample barrels between its rough platens, its ε_v is the one the void ratio of the
 volume the membrane encloses gives, the rigid cylinder is out of play, and a resumed run is the
-uninterrupted one (the membrane's forces are in the checkpoint). A squat membrane sample
-(H/D = 1) stands between frictionless platens.
+uninterrupted one (the membrane's forces are in the checkpoint); the VTK frames draw the membrane
+round the balls. A squat membrane sample (H/D = 1) stands between frictionless platens.
 """
 
 import math
@@ -143,6 +143,35 @@ def test_the_membranes_volumetric_strain_agrees_with_its_void_ratio(membrane_run
     # reach into the gaps between the balls that touched the cylinder's wall
     d_cyl = 2.0 * test.scene.walls[CYLINDER_WALL].radius / 3.0
     assert 0.96 * d_cyl < c["width_x"].iloc[0] < d_cyl
+
+
+def test_the_membrane_is_drawn_in_the_vtk_frames_round_its_balls(membrane_run, tmp_path):
+    import meshio
+
+    cfg, _, deposit, _, _ = membrane_run
+    cfg = with_overrides(cfg, {"output.vtk_every": 1, "output.directory": str(tmp_path)})
+    test = TriaxialTest(cfg)
+    test.run(deposit_cache=deposit, max_readings=1)
+    walls = sorted((tmp_path / "vtk").glob("triaxial_walls_*.vtu"))
+    balls = sorted((tmp_path / "vtk").glob("triaxial_particles_*.vtu"))
+    assert walls and len(walls) == len(balls)
+    mesh = meshio.read(walls[-1])
+    wid = mesh.cell_data["wall_id"][0]
+    tri = mesh.cells_dict["triangle"]
+    skin = mesh.points[np.unique(tri[wid == wid.max()])]  # the membrane: the last surface
+    frame = meshio.read(balls[-1])
+    pos, radius = frame.points, frame.point_data["radius"]
+    # from platen to platen (surfaces 0 and 1; the cylinder, moved clear, is not drawn), round
+    # the balls (no ball's outer edge beyond it), each point on the rim of a ball
+    platen = [mesh.points[np.unique(tri[wid == k]), 2] for k in (0, 1)]
+    assert wid.max() == 2 and np.ptp(platen[0]) == 0.0 and np.ptp(platen[1]) == 0.0
+    assert skin[:, 2].min() == pytest.approx(platen[0][0], rel=0, abs=1e-15)
+    assert skin[:, 2].max() == pytest.approx(platen[1][0], rel=0, abs=1e-15)
+    assert len(np.unique(skin[:, 2])) > 10  # the slices' bounds
+    r_skin = np.hypot(skin[:, 0], skin[:, 1])
+    assert r_skin.max() <= (np.hypot(pos[:, 0], pos[:, 1]) + radius).max() * (1 + 1e-12)
+    rim = np.linalg.norm(skin[:, None, :2] - pos[None, :, :2], axis=2) - radius[None, :]
+    assert np.abs(rim).min(axis=1).max() < 1e-12
 
 
 def test_a_squat_membrane_sample_stands_between_frictionless_platens(tmp_path):

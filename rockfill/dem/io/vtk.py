@@ -7,7 +7,7 @@
   scale by ``radius``, scale factor 2).
 * Walls: triangulated surfaces (``.vtu``, triangle cells) with cell data ``wall_id`` and
   optional per-wall fields; planes are square patches, discs triangle fans, cylinders
-  open or capped tubes.
+  open or capped tubes, a flexible membrane a stack of bands round its slices' hulls.
 * A ``.pvd`` collection lists the frames with their times (particles part 0, walls part 1).
 
 Every file is written to a temporary name in the same folder and moved into place with
@@ -31,6 +31,7 @@ __all__ = [
     "plane_surface",
     "disc_surface",
     "cylinder_surface",
+    "slice_bands_surface",
     "write_particles_vtu",
     "write_walls_vtu",
     "write_pvd",
@@ -135,6 +136,58 @@ def cylinder_surface(center, axis, radius, height, n_segments=48, capped=False) 
                          np.column_stack([np.full(n, ct), n + k, n + k1])])
         pts = np.vstack([pts, centres])
     return Surface(pts, tri)
+
+
+def slice_bands_surface(z_edges, rings) -> Surface:
+    """A surface stacked from horizontal slices, each an upright band round its own polygon.
+
+    Slice ``k`` is the prism side over ``rings[k]`` from ``z_edges[k]`` to ``z_edges[k+1]``;
+    a flat strip joins the top of each band to the bottom of the next, point ``j`` to point
+    ``j``, so that the stack is one surface without gaps (as a flexible membrane of slices,
+    :meth:`rockfill.dem.membrane.FlexibleMembrane.outline`, stands round a sample).
+
+    Parameters
+    ----------
+    z_edges : array_like (n_z + 1,)
+        The slices' bounds [m], increasing.
+    rings : array_like (n_z, P, 2)
+        Each slice's closed polygon (x, y) [m], P ≥ 3 points; a slice whose points are not all
+        finite is left out, and no strip joins across it.
+
+    Returns
+    -------
+    Surface
+    """
+    z = np.asarray(z_edges, dtype=float)
+    r = np.asarray(rings, dtype=float)
+    if r.ndim != 3 or r.shape[2] != 2 or r.shape[1] < 3:
+        raise InputError("rings must be (n_z, P, 2) with P >= 3", field="rings", value=r.shape)
+    if z.shape != (r.shape[0] + 1,) or not np.all(np.isfinite(z)) or not np.all(np.diff(z) > 0):
+        raise InputError("z_edges must be n_z + 1 increasing finite heights", field="z_edges",
+                         value=z.shape, allowed=f"({r.shape[0] + 1},), increasing")
+    n_pts = r.shape[1]
+    k = np.arange(n_pts)
+    k1 = (k + 1) % n_pts
+
+    def strip(lo, hi):  # two rings of n_pts points from vertex lo and hi on, joined j to j
+        return np.vstack([np.column_stack([lo + k, lo + k1, hi + k1]), np.column_stack([lo + k, hi + k1, hi + k])])
+
+    pts, tri, prev_top = [], [], None
+    for s in range(r.shape[0]):
+        if not np.all(np.isfinite(r[s])):
+            prev_top = None
+            continue
+        base = 2 * n_pts * len(pts)
+        ring = r[s]
+        pts.append(np.vstack([np.column_stack([ring, np.full(n_pts, z[s])]),
+                              np.column_stack([ring, np.full(n_pts, z[s + 1])])]))
+        tri.append(strip(base, base + n_pts))
+        if prev_top is not None:
+            tri.append(strip(prev_top, base))
+        prev_top = base + n_pts
+    if not pts:
+        raise InputError("no slice has a finite polygon", field="rings", value=r.shape)
+    return Surface(np.vstack(pts), np.vstack(tri))
 
 
 def _field_array(name, values, n):

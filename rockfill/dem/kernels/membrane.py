@@ -27,6 +27,52 @@ def _tangent(pos, radius, a, b):
     return (ddy * cb + ddx * sb) / dist, (-ddx * cb + ddy * sb) / dist, True
 
 
+@inline
+def _slices_reached(z, r, z0, dz, n_s):
+    """The first and last slice ``[z0 + k dz, z0 + (k+1) dz)`` that a sphere's height ``z ± r``
+    reaches into, clipped to ``0 … n_s − 1`` (a sphere beyond the platens counts in the end slice)."""
+    a = int(floor((z - r - z0) / dz))
+    b = int(ceil((z + r - z0) / dz)) - 1
+    a = min(max(a, 0), n_s - 1)
+    b = min(max(b, 0), n_s - 1)
+    if b < a:
+        b = a
+    return a, b
+
+
+@kernel
+def membrane_outline(pos, radius, z0, dz, n_s, outline):
+    """Points on each slice's hull of discs, for pictures (VTK): where its support line touches it.
+
+    For each slice ``k`` and each of ``P = outline.shape[1]`` outward normals ``u_j`` at angles
+    ``2π j / P``, ``outline[k, j]`` is the point ``c + R u_j`` of the disc (centre ``c``, radius
+    ``R``, among the spheres reaching into slice ``k`` as in :func:`membrane_hull`) that reaches
+    farthest along ``u_j``: a point of the hull's boundary, so that the polygon through them is
+    inscribed in the hull and, for ``P`` much larger than the discs on the hull, close to it.
+    Ties go to the lower row. Slices that hold no sphere get NaN.
+    """
+    n_pts = outline.shape[1]
+    best = np.full((n_s, n_pts), -np.inf)
+    cos_t = np.empty(n_pts)
+    sin_t = np.empty(n_pts)
+    for j in range(n_pts):
+        cos_t[j] = cos(2.0 * pi * j / n_pts)
+        sin_t[j] = sin(2.0 * pi * j / n_pts)
+    for k in range(n_s):
+        for j in range(n_pts):
+            outline[k, j, 0] = np.nan
+            outline[k, j, 1] = np.nan
+    for i in range(pos.shape[0]):
+        a, b = _slices_reached(pos[i, 2], radius[i], z0, dz, n_s)
+        for k in range(a, b + 1):
+            for j in range(n_pts):
+                h = pos[i, 0] * cos_t[j] + pos[i, 1] * sin_t[j] + radius[i]
+                if h > best[k, j]:
+                    best[k, j] = h
+                    outline[k, j, 0] = pos[i, 0] + radius[i] * cos_t[j]
+                    outline[k, j, 1] = pos[i, 1] + radius[i] * sin_t[j]
+
+
 @kernel
 def membrane_hull(pos, radius, z0, dz, n_s, n_dir, unit_force, on_hull, slice_area, slice_perimeter):
     """The membrane's geometry and its forces at unit pressure, slice by slice
@@ -52,12 +98,7 @@ def membrane_hull(pos, radius, z0, dz, n_s, n_dir, unit_force, on_hull, slice_ar
     hi = np.empty(n, np.int64)
     count = np.zeros(n_s, np.int64)
     for i in range(n):
-        a = int(floor((pos[i, 2] - radius[i] - z0) / dz))
-        b = int(ceil((pos[i, 2] + radius[i] - z0) / dz)) - 1
-        a = min(max(a, 0), n_s - 1)
-        b = min(max(b, 0), n_s - 1)
-        if b < a:
-            b = a
+        a, b = _slices_reached(pos[i, 2], radius[i], z0, dz, n_s)
         lo[i] = a
         hi[i] = b
         for k in range(a, b + 1):
