@@ -22,7 +22,7 @@ def _agg(monkeypatch):
 
 def test_run_writes_its_files(tmp_path, capsys):
     out = tmp_path / "out"
-    assert main(["triaxial", "run", "--out", str(out), "--quiet", "--set", "output.vtk_every=1", *SMALL]) == 0
+    assert main(["triaxial", "run", "--out", str(out), "--quiet", "--vtk-every", "1", *SMALL]) == 0
     said = capsys.readouterr().out
     assert "σ_3 = 300 kPa" in said and "φ_f" in said and "E_1" in said
     for f in ("curve.csv", "gradation.csv", "diameters.csv", "events.csv", "summary.json", "triaxial.png",
@@ -72,6 +72,7 @@ def test_study_of_two_sizes_and_two_seeds_through_the_lab_analysis(tmp_path, cap
     (["triaxial", "study", "--sizes", "-5"], "--sizes"),
     (["triaxial", "study", "--no-crushable", "--no-rigid"], "nothing to run"),
     (["triaxial", "study", "--seeds", "0"], "--seeds"),
+    (["triaxial", "run", "--vtk-every", "0"], "--vtk-every"),
 ])
 def test_bad_input_gets_one_line(args, said, capsys):
     assert main(args) == 2

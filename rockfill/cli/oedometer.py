@@ -34,12 +34,17 @@ def run(config: Annotated[Path, typer.Argument(help="TOML config (sections sampl
             "--set", help="override a config field, section.field=value (repeatable); with --resume only "
                           "loading.final_stress, loading.max_particles and output.* may differ from the "
                           "checkpoint's (a run carried on)")] = None,
+        vtk_every: Annotated[int | None, typer.Option(help="a VTK frame every N load levels "
+                                                           "(output.vtk_every)")] = None,
         ) -> int:
     """Run one oedometer test; writes curve/gradation/cn/particle_stress/events/diameters CSV, summary.json, VTK."""
     from rockfill.config import load_config, parse_overrides, with_overrides
+    from rockfill.errors import InputError
     from rockfill.experiments.oedometer import OedometerConfig, OedometerTest
     from rockfill.experiments.oedometer_studies import QUICK
 
+    if vtk_every is not None and vtk_every < 1:
+        raise InputError("must be >= 1", field="--vtk-every", value=vtk_every)
     cfg = load_config(OedometerConfig, config)
     if quick:
         cfg = with_overrides(cfg, QUICK)
@@ -47,6 +52,8 @@ def run(config: Annotated[Path, typer.Argument(help="TOML config (sections sampl
         cfg = with_overrides(cfg, parse_overrides(set_))
     if out is not None:
         cfg = with_overrides(cfg, {"output.directory": str(out)})
+    if vtk_every is not None:
+        cfg = with_overrides(cfg, {"output.vtk_every": vtk_every})
     d = Path(cfg.output.directory)
     res = OedometerTest(cfg).run(checkpoint=d / "checkpoint" if cfg.output.checkpoint else None, resume=resume,
                                  progress=_progress(), deposit_cache=deposit_cache)

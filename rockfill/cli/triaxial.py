@@ -1,7 +1,9 @@
 """``rockfill triaxial …``: the virtual drained triaxial test with particle breakage (SPEC C7).
 
-* ``rockfill triaxial run [CONFIG.toml] [--out] [--resume] [--quick] [--deposit-cache] [--set section.field=value]``
-  — one sample consolidated to σ_3 and sheared; the record, its lab indexes, the gradations;
+* ``rockfill triaxial run [CONFIG.toml] [--out] [--resume] [--quick] [--deposit-cache] [--vtk-every N]
+  [--set section.field=value]`` — one sample consolidated to σ_3 and sheared; the record, its lab
+  indexes, the gradations (VTK frames every N increments: balls by generation, strength and q6, the
+  walls, and a flexible membrane);
 * ``rockfill triaxial study [--sizes 2.5,5,10] [--confining 300,600,1000,1500] [--no-crushable] [--no-rigid]
   [--seeds N] [--config CONFIG.toml] [--set section.field=value] [--quick] [--workers N] [--scheduler ADDR] [--out]``
   — the tests per size and σ_3, with and without breakage, ``N`` realisations each, through the
@@ -81,6 +83,8 @@ def run(config: Annotated[Optional[Path], typer.Argument(
                                                                    "tests of the same sample).")] = None,
         set_: Annotated[Optional[list[str]], typer.Option(
             "--set", help="Override a config field, section.field=value (repeatable).")] = None,
+        vtk_every: Annotated[Optional[int], typer.Option(help="A VTK frame every N strain increments "
+                                                              "(output.vtk_every).")] = None,
         quiet: bool = False):
     """One test: consolidation to σ_3, shear to the final strain; the lab's indexes of its record."""
     from rich.console import Console
@@ -88,9 +92,13 @@ def run(config: Annotated[Optional[Path], typer.Argument(
     from rockfill.config import with_overrides
     from rockfill.experiments.triaxial import TriaxialTest
 
+    if vtk_every is not None and vtk_every < 1:
+        raise InputError("must be >= 1", field="--vtk-every", value=vtk_every)
     cfg = _load(config, set_, quick)
     if out is not None:
         cfg = with_overrides(cfg, {"output.directory": str(out)})
+    if vtk_every is not None:
+        cfg = with_overrides(cfg, {"output.vtk_every": vtk_every})
     d = Path(cfg.output.directory)
     res = TriaxialTest(cfg).run(checkpoint=d / "checkpoint" if cfg.output.checkpoint else None, resume=resume,
                                 progress=_progress(quiet), deposit_cache=deposit_cache)
