@@ -173,17 +173,21 @@ def _brute_disc_hull(c, r):
     return 0.5 * twice_area, perimeter
 
 
+def _disc_cloud(seed, n=60):
+    """n discs of many sizes at height 0, some far out (long spans between them)."""
+    rng = np.random.default_rng(seed)
+    r = rng.uniform(0.2, 1.0, n) * R_BALL
+    ang = rng.uniform(0, 2 * math.pi, n)
+    rho = 8 * R_BALL * np.sqrt(rng.uniform(0, 1, n))
+    return np.c_[rho * np.cos(ang), rho * np.sin(ang), np.zeros(n)], r
+
+
 @pytest.mark.parametrize("seed", [0, 1, 2])
 def test_each_slice_is_the_hull_of_its_discs_whatever_the_directions(seed):
     # a cloud of discs of many sizes in one slice, some far out (long spans that a coarse
     # sweep of directions cuts short): the hull is exact from 8 directions on, and agrees
     # with a brute-force hull of the discs
-    rng = np.random.default_rng(seed)
-    n = 60
-    r = rng.uniform(0.2, 1.0, n) * R_BALL
-    ang = rng.uniform(0, 2 * math.pi, n)
-    rho = 8 * R_BALL * np.sqrt(rng.uniform(0, 1, n))
-    pos = np.c_[rho * np.cos(ang), rho * np.sin(ang), np.zeros(n)]
+    pos, r = _disc_cloud(seed)
     s = _scene(pos, r, 1.05 * R_BALL)
     cells = {d: FlexibleMembrane(SIGMA, 0, 1, cell=2.1 * R_BALL, directions=d).cells(s) for d in (8, 16, 128, 1024)}
     area, perimeter = _brute_disc_hull(pos[:, :2], r)
@@ -242,12 +246,7 @@ def test_the_outline_touches_each_slices_hull_of_discs_and_closes_on_it():
     # point is where the hull's support line at its normal touches it (on a disc's rim, inside no
     # disc), the polygon is inscribed in the exact hull and closes on it with more points, and a
     # slice with no sphere has none
-    rng = np.random.default_rng(0)
-    n = 60
-    r = rng.uniform(0.2, 1.0, n) * R_BALL
-    ang = rng.uniform(0, 2 * math.pi, n)
-    rho = 8 * R_BALL * np.sqrt(rng.uniform(0, 1, n))
-    pos = np.c_[rho * np.cos(ang), rho * np.sin(ang), np.zeros(n)]
+    pos, r = _disc_cloud(0)
     s = _scene(pos, r, 1.05 * R_BALL)
     m = FlexibleMembrane(SIGMA, 0, 1, cell=2.1 * R_BALL)
     exact = m.cells(s).slice_area[0]
