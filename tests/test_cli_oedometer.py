@@ -10,6 +10,7 @@ import pandas as pd
 import pytest
 
 from rockfill.cli.__main__ import main
+from rockfill.lab.compression import find_yield_point, read_compression_records
 
 CONFIG = Path(__file__).resolve().parents[1] / "rockfill" / "data" / "configs" / "oedometer_dn2.5.toml"
 
@@ -22,15 +23,23 @@ def test_bad_override_is_one_line_and_exit_2(item, field, tmp_path, capsys):
     assert len(err.splitlines()) == 1 and field in err
 
 
-def test_a_quick_run_writes_its_tables_and_vtk_frames(tmp_path):
+def test_a_quick_run_writes_its_tables_and_vtk_frames_and_the_lab_analyses_its_record(tmp_path, capsys):
     out = tmp_path / "oed"
-    assert main(["oedometer", "run", str(CONFIG), "--quick", "--set", "loading.final_stress=1.5e6",
-                 "--vtk-every", "1", "--out", str(out)]) == 0
+    assert main(["oedometer", "run", str(CONFIG), "--quick", "--vtk-every", "4", "--out", str(out)]) == 0
     curve = pd.read_csv(out / "curve.csv")
     summary = json.loads((out / "summary.json").read_text())
-    assert curve["sigma_v"].max() >= 1.5e6 * 0.99 and summary
+    assert curve["sigma_v"].max() >= 4e6 * 0.99 and summary
+    # the NCL in the lab's layout: read back, it is the curve; `rockfill lab compression` analyses it
+    (rec,) = read_compression_records(out / "compression_record.csv")
+    assert rec.origin == "lab" and rec.void_ratio.size == len(curve)
+    assert np.allclose(rec.vertical_stress, curve["sigma_v"], rtol=1e-5) and np.allclose(rec.void_ratio, curve["e"],
+                                                                                          rtol=1e-5)
+    capsys.readouterr()
+    assert main(["lab", "compression", str(out / "compression_record.csv"), "--out", str(tmp_path / "lab")]) == 0
+    lab = pd.read_csv(tmp_path / "lab" / "compression_summary.csv")
+    assert lab["sigma_y [kPa]"].iloc[0] * 1e3 == pytest.approx(find_yield_point(rec).stress, rel=1e-5)  # 6 digits
     frames = sorted((out / "vtk").glob("oedometer_particles_*.vtu"))
-    assert len(frames) >= 3  # the pre-compressed sample and each level
+    assert len(frames) == int(((curve["level"] > 0) & (curve["level"] % 4 == 0)).sum()) == 2  # levels 4 and 8
     last = meshio.read(frames[-1])
     n = len(pd.read_csv(out / "diameters.csv"))
     assert len(last.points) == n and {"generation", "strength", "radius"} <= set(last.point_data)

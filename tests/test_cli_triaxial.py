@@ -32,6 +32,11 @@ def test_run_writes_its_files(tmp_path, capsys):
     c = pd.read_csv(out / "curve.csv")
     assert len(c) == 3 and s["failure_deviator"] == pytest.approx(c["q"].max(), rel=1e-5)
     assert len(list((out / "vtk").glob("*.vtu"))) >= 2
+    # the record in the lab's layout: `rockfill lab triaxial` gives the run's own failure
+    assert main(["lab", "triaxial", str(out / "triaxial_record.csv"), "--out", str(tmp_path / "lab")]) == 0
+    lab = pd.read_csv(tmp_path / "lab" / "triaxial_indexes.csv")
+    assert lab["failure_deviator [kPa]"].iloc[0] * 1e3 == pytest.approx(s["failure_deviator"], rel=1e-5)
+    assert lab["friction_angle [deg]"].iloc[0] == pytest.approx(s["friction_angle_deg"], rel=1e-5)
 
 
 def test_study_of_two_sizes_and_two_seeds_through_the_lab_analysis(tmp_path, capsys):

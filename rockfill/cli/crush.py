@@ -55,16 +55,13 @@ def write_crushing_outputs(res, cfg, out: Path, name: str = "crush") -> list[Pat
     import matplotlib.pyplot as plt
     import pandas as pd
 
+    from rockfill.lab.crushing import crushing_records_table
     from rockfill.report.html import Section, write_html_report
     from rockfill.report.output import save_figure, write_csv, write_json
 
     files = []
-    rec = res.record
-    # the long-table layout that `rockfill lab crushing` reads
-    table = pd.DataFrame({"particle_id": rec.particle_id, "size_class": rec.size_class,
-                          "diameter [m]": rec.diameter, "displacement [m]": rec.displacement,
-                          "force [N]": rec.force})
-    files.append(write_csv(out / f"{name}_record.csv", table))
+    # the long-table layout that `rockfill lab crushing` reads, in full precision
+    files.append(write_csv(out / f"{name}_record.csv", crushing_records_table([res.record]), float_format="%.17g"))
     files.append(write_csv(out / f"{name}_history.csv", res.history))
     files.append(write_csv(out / f"{name}_breaks.csv", res.breaks))
     fr = res.fragments

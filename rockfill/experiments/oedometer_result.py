@@ -79,13 +79,18 @@ class OedometerResult:
         return ax
 
     def write(self, directory) -> list[Path]:
-        """CSV tables, the final diameters and a JSON summary into ``directory`` (see :func:`read_result`)."""
+        """CSV tables, the final diameters, the NCL as a lab table (``compression_record.csv``, which
+        ``rockfill lab compression`` reads) and a JSON summary into ``directory`` (see :func:`read_result`)."""
         from rockfill.atomic import atomic_write_text
+        from rockfill.lab.compression import compression_records_table
         from rockfill.report.output import write_csv, write_json
 
         d = Path(directory)
         d.mkdir(parents=True, exist_ok=True)
         out = [write_csv(d / f"{k}.csv", getattr(self, k)) for k in ("curve", "gradation", "cn", "particle_stress")]
+        # the NCL in the layout `rockfill lab compression` reads, in full precision
+        out.append(write_csv(d / "compression_record.csv", compression_records_table([self.record]),
+                             float_format="%.17g"))
         # full precision: the fractal fits and size counts of a finished run are redone from it
         out.append(atomic_write_text(d / "diameters.csv", pd.DataFrame(dict(diameter=self.diameters)).to_csv(
             index=False, float_format="%.17g")))

@@ -167,6 +167,7 @@ class TriaxialResult:
 
     def write(self, directory) -> list[Path]:
         """``curve.csv``, ``gradation.csv``, ``diameters.csv``, ``initial_diameters.csv``, ``events.csv``,
+        the record as a lab table (``triaxial_record.csv``, which ``rockfill lab triaxial`` reads),
         ``summary.json`` and the figure ``triaxial.png``/``.svg``."""
         import matplotlib
 
@@ -174,12 +175,14 @@ class TriaxialResult:
         import matplotlib.pyplot as plt
 
         from rockfill.breakage.processor import events_table
+        from rockfill.lab.triaxial import triaxial_records_table
         from rockfill.report.output import save_figure, write_csv, write_json
 
         d = Path(directory)
         d.mkdir(parents=True, exist_ok=True)
         diam = pd.DataFrame({"diameter": self.diameters})
         out = [write_csv(d / "curve.csv", self.curve), write_csv(d / "gradation.csv", self.gradation),
+               write_csv(d / "triaxial_record.csv", triaxial_records_table([self.record]), float_format="%.17g"),
                write_csv(d / "diameters.csv", diam),
                write_csv(d / "initial_diameters.csv", pd.DataFrame({"diameter": self.initial_diameters})),
                write_csv(d / "events.csv", events_table(self.events)),

@@ -29,10 +29,12 @@ from rockfill.lab.breakage_indices import (
     relative_crushing_lee_farhoomand,
 )
 from rockfill.lab.compression import (
-    analyse_compression, compressibility_modulus, find_yield_point, fit_post_yield_slope,
-    post_yield_slope_prediction, read_compression_records, yield_stress,
+    analyse_compression, compressibility_modulus, compression_records_table, find_yield_point,
+    fit_post_yield_slope, post_yield_slope_prediction, read_compression_records, yield_stress,
 )
-from rockfill.lab.crushing import crushing_strength, find_failure, peak_force, read_crushing_records, stress_strain
+from rockfill.lab.crushing import (
+    crushing_records_table, crushing_strength, find_failure, peak_force, read_crushing_records, stress_strain,
+)
 from rockfill.lab.density import (
     dry_density, fit_density_lambda, grading_parameter, predict_dry_density, relative_density_from_dry_density,
     relative_density_from_void_ratio, target_dry_density, void_ratio,
@@ -47,7 +49,7 @@ from rockfill.lab.scaling import (
 from rockfill.lab.size_effect import classify_size_effect, fit_size_hardening, size_effect_exponents
 from rockfill.lab.triaxial import (
     fit_index_size_trend, fit_size_trend, fit_two_level_trend, friction_angle, read_triaxial_records,
-    tabulate_triaxial_indexes, triaxial_indexes,
+    tabulate_triaxial_indexes, triaxial_indexes, triaxial_records_table,
 )
 from rockfill.lab.weibull import (
     anderson_darling, fit_weibull_lsq, fit_weibull_mle, mean_strength, mean_weibull_modulus,

@@ -1,7 +1,8 @@
 """One-dimensional (oedometer) compression: NCL, yield stress, post-yield slope, E_s.
 
 From a :class:`~rockfill.records.CompressionRecord` (lab table read by
-:func:`read_compression_records`, or a virtual oedometer test): the normal compression line
+:func:`read_compression_records`, or a virtual oedometer test; :func:`compression_records_table`
+writes records back in that table's layout): the normal compression line
 e–σ_v on log–log axes (thesis Figs. V.9b, V.12b, V.16b), the yield stress at maximum curvature
 (:func:`find_yield_point`), the post-yield slope by regression (:func:`fit_post_yield_slope`)
 and its prediction 1/(2b), b = 3/m, from the size-hardening law (Eq. V.17,
@@ -17,6 +18,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+import pandas as pd
 from scipy.optimize import least_squares
 
 from rockfill.errors import InputError
@@ -38,6 +40,19 @@ YIELD_AXES = ("loglog", "semilog")
 
 # --------------------------------------------------------------------------------------------
 # reading
+
+def compression_records_table(records) -> pd.DataFrame:
+    """Compression records as the long table :func:`read_compression_records` reads, in SI.
+
+    Columns ``test_id, vertical_stress [Pa], void_ratio, vertical_strain [-]``, one row per
+    load step: a virtual oedometer test written so goes through ``rockfill lab compression``
+    as a measured one does.
+    """
+    cols = ["test_id", "vertical_stress [Pa]", "void_ratio", "vertical_strain [-]"]
+    parts = [pd.DataFrame(dict(zip(cols, (str(r.test_id), r.vertical_stress, r.void_ratio, r.vertical_strain))))
+             for r in records]
+    return pd.concat(parts, ignore_index=True) if parts else pd.DataFrame(columns=cols)
+
 
 def read_compression_records(path) -> list[CompressionRecord]:
     """Read oedometer loading curves from a long table (CSV or Excel), one row per load step.

@@ -31,7 +31,8 @@ from rockfill.lab.io import Column, read_table
 from rockfill.records import CrushingRecord
 
 __all__ = [
-    "read_crushing_records", "find_failure", "peak_force", "crushing_strength", "stress_strain",
+    "read_crushing_records", "crushing_records_table", "find_failure", "peak_force", "crushing_strength",
+    "stress_strain",
     "summarise_classes", "fit_weibull_by_class", "plot_strengths", "plot_force_displacement",
     "Failure", "StressStrainCurve", "SIZE_MODES", "STRENGTH_COLUMNS",
     "DEFAULT_DROP", "DEFAULT_RECOVERY", "DEFAULT_FLOOR",
@@ -70,6 +71,19 @@ _TABLE_SUFFIXES = (".csv", ".txt", ".xlsx", ".xlsm", ".xls")
 
 # --------------------------------------------------------------------------------------------
 # reading
+
+def crushing_records_table(records) -> pd.DataFrame:
+    """Crushing records as the long table :func:`read_crushing_records` reads, in SI.
+
+    Columns ``particle_id, size_class, diameter [m], displacement [m], force [N]``, one row
+    per point of each record: a simulated test written so goes through ``rockfill lab
+    crushing`` as a measured one does.
+    """
+    cols = ["particle_id", "size_class", "diameter [m]", "displacement [m]", "force [N]"]
+    parts = [pd.DataFrame(dict(zip(cols, (str(r.particle_id), str(r.size_class), r.diameter, r.displacement, r.force))))
+             for r in records]
+    return pd.concat(parts, ignore_index=True) if parts else pd.DataFrame(columns=cols)
+
 
 def read_crushing_records(path, *, origin: str = "lab") -> list[CrushingRecord]:
     """Read single-particle crushing records from a long table or a folder of tables.

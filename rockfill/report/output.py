@@ -55,9 +55,9 @@ def write_json(path, obj) -> Path:
     return atomic_write_text(path, json.dumps(to_jsonable(obj), indent=2) + "\n")
 
 
-def write_csv(path, df: pd.DataFrame) -> Path:
-    """Write a DataFrame as CSV, atomically."""
-    return atomic_write_text(path, df.to_csv(index=False, float_format="%.6g"))
+def write_csv(path, df: pd.DataFrame, float_format: str = "%.6g") -> Path:
+    """Write a DataFrame as CSV, atomically (floats to 6 significant digits unless ``float_format``)."""
+    return atomic_write_text(path, df.to_csv(index=False, float_format=float_format))
 
 
 def save_figure(fig, path_stem, formats=("png", "svg")) -> list[Path]:

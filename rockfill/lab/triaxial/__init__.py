@@ -12,7 +12,7 @@ All quantities are SI ([Pa], [m], strains as fractions, compression positive).
 
 Modules (the lab room, triaxial tests; each imports only those above it):
 
-- :mod:`.reader`: :func:`read_triaxial_records`;
+- :mod:`.reader`: :func:`read_triaxial_records`, :func:`triaxial_records_table`;
 - :mod:`.stress`: :func:`friction_angle`, :func:`stress_ratio`;
 - :mod:`.analysis`: :class:`TriaxialIndexes`, :func:`triaxial_indexes`, table and curves;
 - :mod:`.trends`: :class:`SizeTrendFit`, :class:`TwoLevelFit` and their fits;
@@ -25,13 +25,13 @@ from __future__ import annotations
 from rockfill.lab.triaxial.analysis import (
     _TABLE, FAILURE_STRAIN_LIMIT, MODULUS_STRAIN, TriaxialIndexes, _failure_point, _phase_transformation,
     _record_iv, plot_triaxial_curves, tabulate_triaxial_indexes, triaxial_indexes)
-from rockfill.lab.triaxial.reader import _COLUMNS, read_triaxial_records
+from rockfill.lab.triaxial.reader import _COLUMNS, read_triaxial_records, triaxial_records_table
 from rockfill.lab.triaxial.stress import friction_angle, stress_ratio
 from rockfill.lab.triaxial.trends import (
     ATMOSPHERIC_PRESSURE, REFERENCE_SIZE, SizeTrendFit, TwoLevelFit, _line_fit, fit_index_size_trend,
     fit_size_trend, fit_two_level_trend)
 
 __all__ = ["ATMOSPHERIC_PRESSURE", "REFERENCE_SIZE", "FAILURE_STRAIN_LIMIT", "MODULUS_STRAIN",
-           "read_triaxial_records", "friction_angle", "stress_ratio", "TriaxialIndexes", "triaxial_indexes",
-           "tabulate_triaxial_indexes", "plot_triaxial_curves", "SizeTrendFit", "fit_size_trend",
+           "read_triaxial_records", "triaxial_records_table", "friction_angle", "stress_ratio", "TriaxialIndexes",
+           "triaxial_indexes", "tabulate_triaxial_indexes", "plot_triaxial_curves", "SizeTrendFit", "fit_size_trend",
            "fit_index_size_trend", "TwoLevelFit", "fit_two_level_trend"]

@@ -1,9 +1,10 @@
 """Reader of drained triaxial tests from a lab table (CSV or Excel, units in the headers).
 
 Room: lab, drained triaxial tests (see :mod:`.triaxial`; numpy/pandas only, never dem).
-Holds :func:`read_triaxial_records`, one :class:`~rockfill.records.TriaxialRecord` per test,
-with one-line :class:`~rockfill.errors.InputError` for bad rows. May touch :mod:`rockfill.lab.io`,
-:mod:`rockfill.records`, :mod:`rockfill.errors`.
+Holds :func:`read_triaxial_records`, one :class:`~rockfill.records.TriaxialRecord` per test
+with one-line :class:`~rockfill.errors.InputError` for bad rows, and its inverse
+:func:`triaxial_records_table`. May touch :mod:`rockfill.lab.io`, :mod:`rockfill.records`,
+:mod:`rockfill.errors`.
 """
 
 from __future__ import annotations
@@ -11,12 +12,13 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
+import pandas as pd
 
 from rockfill.errors import InputError
 from rockfill.lab.io import Column, read_table
 from rockfill.records import TriaxialRecord
 
-__all__ = ["read_triaxial_records"]
+__all__ = ["read_triaxial_records", "triaxial_records_table"]
 
 _COLUMNS = [
     Column("test_id"),
@@ -26,6 +28,21 @@ _COLUMNS = [
     Column("deviatoric_stress", "stress", "kPa"),
     Column("volumetric_strain", "strain", "%"),
 ]
+
+
+def triaxial_records_table(records) -> pd.DataFrame:
+    """Triaxial records as the long table :func:`read_triaxial_records` reads, in SI.
+
+    Columns ``test_id, d_max [m], sigma3 [Pa], axial_strain [-], deviatoric_stress [Pa],
+    volumetric_strain [-]``, one row per reading: a virtual triaxial test written so goes
+    through ``rockfill lab triaxial`` as a measured one does.
+    """
+    cols = ["test_id", "d_max [m]", "sigma3 [Pa]", "axial_strain [-]", "deviatoric_stress [Pa]",
+            "volumetric_strain [-]"]
+    parts = [pd.DataFrame(dict(zip(cols, (str(r.test_id), r.max_size, r.confining_stress, r.axial_strain,
+                                          r.deviatoric_stress, r.volumetric_strain))))
+             for r in records]
+    return pd.concat(parts, ignore_index=True) if parts else pd.DataFrame(columns=cols)
 
 
 # reading
