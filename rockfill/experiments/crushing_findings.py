@@ -187,6 +187,17 @@ def assess_study(name: str, runs: pd.DataFrame, summary: pd.DataFrame, curves: d
                 spread = float(np.ptp(st) / st.mean()) if st.size > 1 else float("nan")
                 f[f"strength_spread_from_5000_{label}{tail}"] = spread
                 f[f"check_settled_at_5000_{label}{tail}"] = bool(spread < 0.1)
+        # with realisations, is the largest flawed size weaker than the one before it, beyond the
+        # scatter of its seeds? Welch's t-test on the two sizes' σ_f, run by run
+        if {"diameter", "flaw_volume_ratio", "strength"} <= set(runs.columns) and big.size > 1:
+            from scipy.stats import ttest_ind
+
+            fl = runs[runs["flaw_volume_ratio"] > 0.0]
+            before = fl.loc[fl["diameter"] == big[-2], "strength"].to_numpy(float)
+            largest = fl.loc[fl["diameter"] == big[-1], "strength"].to_numpy(float)
+            if before.size > 1 and largest.size > 1:
+                f["strength_change_largest_flawed"] = float(largest.mean() / before.mean() - 1.0)
+                f["strength_change_largest_flawed_welch_p"] = float(ttest_ind(largest, before, equal_var=False).pvalue)
     elif name in ("flaw_size", "flaw_number", "flaw_ratio"):
         x = STUDIES[name].x
         grp = STUDIES[name].group

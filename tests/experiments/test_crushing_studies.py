@@ -217,6 +217,19 @@ def test_assess_size_flaws_checks_constant_strength_above_5000_balls():
     assert f["check_settled_at_5000_flawed_crushed"] and not f["check_settled_at_5000_flawed"]
     assert f["strength_spread_from_5000_flawed_crushed"] == pytest.approx(0.2e6 / 8e6)
     summary = summary.drop(columns="strength_mean_crushed")
+    assert "strength_change_largest_flawed" not in f  # no realisations in these runs
+    # six realisations per flawed size: the largest 19 % weaker than the one before, far beyond
+    # the seeds' scatter (Welch's t-test); the same seeds shifted to the same mean: no change
+    before = np.array([6.9, 6.8, 6.8, 6.4, 6.7, 6.6]) * 1e6
+    largest = np.array([6.0, 5.4, 5.2, 5.4, 5.5, 5.3]) * 1e6
+    runs6 = pd.DataFrame({"main_pieces": 1, "diameter": [8.625e-3] * 6 + [9.75e-3] * 6, "flaw_volume_ratio": 0.1,
+                          "strength": np.r_[before, largest]})
+    f6 = CS.assess_study("size_flaws", runs6, summary)
+    assert f6["strength_change_largest_flawed"] == pytest.approx(largest.mean() / before.mean() - 1)
+    assert f6["strength_change_largest_flawed"] < -0.18 and f6["strength_change_largest_flawed_welch_p"] < 1e-4
+    runs6["strength"] = np.r_[before, largest - largest.mean() + before.mean()]
+    f6 = CS.assess_study("size_flaws", runs6, summary)
+    assert abs(f6["strength_change_largest_flawed"]) < 1e-12 and f6["strength_change_largest_flawed_welch_p"] > 0.99
     # only one size above 5000 balls: nothing to compare, the check fails
     one = summary[summary["diameter"] <= 7.5e-3]
     g = CS.assess_study("size_flaws", runs, one)
