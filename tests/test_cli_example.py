@@ -50,3 +50,4 @@ def test_too_few_particles_or_workers_is_one_line(tmp_path, capsys):
         assert main(["example", "--simulations", *argv, "--out", str(tmp_path / "x"), "--quiet"]) == 2
         err = capsys.readouterr().err.strip()
         assert len(err.splitlines()) == 1 and field in err
+        assert not (tmp_path / "x").exists()  # refused before the lab examples ran

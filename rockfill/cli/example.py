@@ -44,6 +44,14 @@ def run_lab_examples(out: Path, progress: bool = True):
     return reports
 
 
+def _check_particles(particles) -> None:
+    from rockfill.errors import InputError
+
+    if not (isinstance(particles, int) and particles >= 3):
+        raise InputError("too few particles for a Weibull set", field="--particles", value=particles,
+                         allowed="an integer >= 3")
+
+
 def run_simulation_examples(out: Path, *, particles: int = 20, workers: int | None = 1, progress: bool = True):
     """Three small virtual tests, written as lab tables and analysed by the lab reports.
 
@@ -69,7 +77,6 @@ def run_simulation_examples(out: Path, *, particles: int = 20, workers: int | No
     from tqdm.auto import tqdm
 
     from rockfill.config import load_config, with_overrides
-    from rockfill.errors import InputError
     from rockfill.experiments.crushing_findings import valid_tests, weibull_records
     from rockfill.experiments.crushing_studies import run_study
     from rockfill.experiments.oedometer import OedometerConfig, OedometerTest
@@ -81,9 +88,7 @@ def run_simulation_examples(out: Path, *, particles: int = 20, workers: int | No
     from rockfill.report import lab_reports as L
     from rockfill.report.output import write_csv
 
-    if not (isinstance(particles, int) and particles >= 3):
-        raise InputError("too few particles for a Weibull set", field="--particles", value=particles,
-                         allowed="an integer >= 3")
+    _check_particles(particles)
     sim = out / "simulated"
     configs = Path(str(resources.files("rockfill") / "data" / "configs"))
 
@@ -145,6 +150,8 @@ def example(out: Annotated[Path, typer.Option("--out", "-o", help="Output folder
 
     if workers < 1:
         raise InputError("must be at least 1", field="--workers", value=workers)
+    if simulations:
+        _check_particles(particles)  # before anything runs
     reports = run_lab_examples(out, progress=not quiet)
     for rep in reports:
         show(rep, quiet=True if quiet else rep.name not in ("crushing", "compression"))
