@@ -63,7 +63,11 @@ def test_triaxial_records_round_trip_through_the_lab_table(tmp_path):
             assert np.array_equal(getattr(b, name), getattr(a, name)), name
 
 
-@pytest.mark.parametrize("make", [crushing_records_table, compression_records_table, triaxial_records_table])
-def test_no_records_make_an_empty_table_with_the_columns(make):
+@pytest.mark.parametrize("make, record", [
+    (crushing_records_table, CrushingRecord("p", 5e-3, [0.0, 1e-5], [0.0, 10.0])),
+    (compression_records_table, CompressionRecord("c", [1e5, 2e5, 4e5], [0.8, 0.79, 0.77])),
+    (triaxial_records_table, TriaxialRecord("t", [0.0, 0.01, 0.02], [0.0, 1e5, 2e5], [0.0, 0.001, 0.0], 3e5, 0.01)),
+])
+def test_no_records_make_an_empty_table_with_the_same_columns(make, record):
     table = make([])
-    assert len(table) == 0 and len(table.columns) >= 4
+    assert len(table) == 0 and list(table.columns) == list(make([record]).columns)
