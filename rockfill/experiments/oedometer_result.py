@@ -142,9 +142,11 @@ def stress_rows(level, sigma, st, q_s, law: WeibullStrength, edges) -> list[dict
 def read_result(directory) -> OedometerResult:
     """An :class:`OedometerResult` from the folder :meth:`OedometerResult.write` filled.
 
-    The final diameters come from ``diameters.csv``, or for runs written before it existed
-    from the checkpoint's ``scene.npz`` (``checkpoint/`` beside the tables, as the studies
-    and the benchmark write it). The event log is not read back (``events`` is empty).
+    The NCL record comes from ``compression_record.csv`` (full precision) where it is there,
+    else from ``curve.csv``. The final diameters come from ``diameters.csv``, or for runs
+    written before it existed from the checkpoint's ``scene.npz`` (``checkpoint/`` beside the
+    tables, as the studies and the benchmark write it). The event log is not read back
+    (``events`` is empty).
     """
     d = Path(directory)
     need = [d / f"{k}.csv" for k in ("curve", "gradation", "cn", "particle_stress")] + [d / "summary.json"]
@@ -162,7 +164,16 @@ def read_result(directory) -> OedometerResult:
         raise InputError("no final diameters", source=str(d), field="diameters.csv", value="missing",
                          allowed="diameters.csv or checkpoint/scene.npz")
     c = tab["curve"]
-    rec = CompressionRecord(cfg.name, c["sigma_v"].to_numpy(), c["e"].to_numpy(), c["eps_v"].to_numpy(),
+    sigma, e, eps = c["sigma_v"].to_numpy(), c["e"].to_numpy(), c["eps_v"].to_numpy()
+    full = d / "compression_record.csv"
+    if full.exists():
+        # the NCL at full precision (curve.csv has 6 digits): the analysis of a run read back is
+        # then the analysis of the run itself, to the last digit
+        ncl = pd.read_csv(full)
+        if len(ncl) == len(c):
+            sigma, e, eps = (ncl[k].to_numpy(float) for k in ("vertical_stress [Pa]", "void_ratio",
+                                                               "vertical_strain [-]"))
+    rec = CompressionRecord(cfg.name, sigma, e, eps,
                             origin="simulation", meta=dict(nominal_diameter=cfg.sample.nominal_diameter,
                                                            criterion=cfg.breakage.criterion if cfg.breakage.enabled
                                                            else "none"))
