@@ -38,6 +38,29 @@ def test_a_quick_run_writes_its_tables_and_vtk_frames_and_the_lab_analyses_its_r
     assert main(["lab", "compression", str(out / "compression_record.csv"), "--out", str(tmp_path / "lab")]) == 0
     lab = pd.read_csv(tmp_path / "lab" / "compression_summary.csv")
     assert lab["sigma_y [kPa]"].iloc[0] * 1e3 == pytest.approx(find_yield_point(rec).stress, rel=1e-5)  # 6 digits
+    # the run's own analysis, figures and page: its yield is the lab's (e against log σ_v) on its record
+    row = pd.read_csv(out / "analysis.csv").iloc[0]
+    assert row["yield_stress"] == pytest.approx(find_yield_point(rec, axes="semilog").stress, rel=1e-5)
+    assert row["particles"] == len(pd.read_csv(out / "diameters.csv"))
+    page = (out / "oedometer.html").read_text()
+    assert "fig_compression.svg" in page and (out / "fig_gradation.png").stat().st_size > 10_000
+    # `rockfill oedometer report` writes the same analysis again from the tables alone
+    first = pd.read_csv(out / "analysis.csv")
+    (out / "analysis.csv").unlink()
+    (out / "oedometer.html").unlink()
+    assert main(["oedometer", "report", str(out)]) == 0
+    again = pd.read_csv(out / "analysis.csv")
+    assert (out / "oedometer.html").exists()
+    # to the digit (the NCL is read back in full precision); only the wall time is summed from 6-digit rows
+    pd.testing.assert_frame_equal(again.drop(columns="wall_time"), first.drop(columns="wall_time"), check_exact=True)
+    assert again["wall_time"].iloc[0] == pytest.approx(first["wall_time"].iloc[0], rel=1e-5)
+    # a folder of runs is a study: each run's page and the study's table
+    study = tmp_path / "study"
+    study.mkdir()
+    (study / "again").symlink_to(out, target_is_directory=True)
+    assert main(["oedometer", "report", str(study)]) == 0
+    assert list(pd.read_csv(study / "summary.csv")["run"]) == ["again"]
+    assert (study / "oedometer_study.html").exists() and (study / "study.svg").exists()
     frames = sorted((out / "vtk").glob("oedometer_particles_*.vtu"))
     assert len(frames) == int(((curve["level"] > 0) & (curve["level"] % 4 == 0)).sum()) == 2  # levels 4 and 8
     last = meshio.read(frames[-1])
@@ -50,6 +73,14 @@ def test_a_vtk_frame_every_zero_levels_is_one_line(tmp_path, capsys):
     assert main(["oedometer", "run", str(CONFIG), "--out", str(tmp_path), "--vtk-every", "0"]) == 2
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and "--vtk-every" in err
+    assert not any(tmp_path.iterdir())
+
+
+def test_a_report_of_a_folder_without_runs_is_one_line(tmp_path, capsys):
+    for folder in (tmp_path, tmp_path / "nosuch"):
+        assert main(["oedometer", "report", str(folder)]) == 2
+        err = capsys.readouterr().err.strip()
+        assert len(err.splitlines()) == 1 and str(folder) in err
     assert not any(tmp_path.iterdir())
 
 

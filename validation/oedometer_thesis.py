@@ -47,6 +47,7 @@ import numpy as np
 from rockfill.breakage.strength import TABLE_V2
 from rockfill.config import load_config
 from rockfill.experiments.oedometer import OedometerConfig
+from rockfill.experiments.oedometer_report import mass_in_initial_sizes
 from rockfill.experiments.oedometer_studies import QUICK, run_study
 from rockfill.lab.compression import find_yield_point, fit_post_yield_slope
 from rockfill.lab.fractal import developed_size_range, fractal_dimension_count
@@ -194,7 +195,7 @@ def seed_checks(reference, base, dn, a, out, reuse, overrides):
     realisation shares but for the seed. Returns the mean yield stress [Pa] (NaN if a run
     has none), for the order of the sizes.
     """
-    from rockfill.experiments.oedometer_studies import realisation_table
+    from rockfill.experiments.oedometer_report import realisation_table
 
     seed0 = base.sample.seed
     extra = [k for k in dict.fromkeys(a.seeds) if k != seed0]
@@ -281,7 +282,7 @@ def params_checks(reference, base, a, out, reuse):
     s_t = min(10e6, *(float(rp[k].curve["sigma_v"].iloc[-1]) for k in mts))
     monotone([at(k, s_t, "n_particles") for k in mts], f"particles at {s_t / 1e6:.2f} MPa fall with M_t", sign=-1)
     try:
-        from rockfill.experiments.oedometer_studies import plot_study
+        from rockfill.experiments.oedometer_report import plot_study
 
         plot_study(rp, out / "params")
     except Exception as exc:  # a figure is not a check
@@ -391,8 +392,7 @@ def main(argv=None):
         # range (d at or above the smallest initial size). A count of d >= d_n/2 mixes in
         # first- to third-generation fragments (0.79, 0.63, 0.50 d_n) and ranks the
         # criteria the other way round.
-        kept = {k: float((v.diameters[v.diameters >= top] ** 3).sum() / (v.diameters ** 3).sum())
-                for k, v in rc.items()}
+        kept = {k: mass_in_initial_sizes(v.diameters, top) for k, v in rc.items()}
         print("criterion  particles  σ_v end [MPa]  breakages  d >= d_n/2  mass d >= d_init,min  "
               "D (right-hand part)  over [mm]")
         for k, v in rc.items():

@@ -1,4 +1,5 @@
-"""``rockfill oedometer run CONFIG.toml``, ``rockfill oedometer study sizes|params|criteria``, ``… studies``."""
+"""``rockfill oedometer run CONFIG.toml``, ``rockfill oedometer study sizes|params|criteria``, ``… studies``,
+``… report DIR``."""
 
 from __future__ import annotations
 
@@ -37,7 +38,8 @@ def run(config: Annotated[Path, typer.Argument(help="TOML config (sections sampl
         vtk_every: Annotated[int | None, typer.Option(help="a VTK frame every N load levels "
                                                            "(output.vtk_every)")] = None,
         ) -> int:
-    """Run one oedometer test; writes curve/gradation/cn/particle_stress/events/diameters CSV, summary.json, VTK."""
+    """Run one oedometer test; writes curve/gradation/cn/particle_stress/events/diameters CSV, summary.json, VTK,
+    and the lab's analysis of it (analysis.csv: yield, post-yield slope, fractal D), its figures and oedometer.html."""
     from rockfill.config import load_config, parse_overrides, with_overrides
     from rockfill.errors import InputError
     from rockfill.experiments.oedometer import OedometerConfig, OedometerTest
@@ -57,7 +59,9 @@ def run(config: Annotated[Path, typer.Argument(help="TOML config (sections sampl
     d = Path(cfg.output.directory)
     res = OedometerTest(cfg).run(checkpoint=d / "checkpoint" if cfg.output.checkpoint else None, resume=resume,
                                  progress=_progress(), deposit_cache=deposit_cache)
-    for p in res.write(d):
+    from rockfill.experiments.oedometer_report import write_run_report
+
+    for p in res.write(d) + write_run_report(res, d):
         typer.echo(str(p))
     return 0
 
@@ -107,4 +111,38 @@ def study(which: Annotated[str, typer.Argument(help="sizes | params | criteria (
     getattr(S, STUDIES[which])(base, out_dir=out, quick=quick, progress=_progress(), workers=workers,
                                log=lambda text: con.print(f"[bold]{text}[/bold]"))
     typer.echo(str(out / "curves.csv"))
+    typer.echo(str(out / "summary.csv"))
+    typer.echo(str(out / "oedometer_study.html"))
+    return 0
+
+
+@app.command("report")
+def report(folder: Annotated[Path, typer.Argument(help="a finished run's folder (with summary.json), or a "
+                                                        "study's (its runs in subfolders)")]) -> int:
+    """Write (again) the analysis, figures and page of a finished run or study from its tables.
+
+    For runs made before the pages existed, or carried on with ``--resume``: nothing is run.
+    """
+    from rockfill.errors import InputError
+    from rockfill.experiments.oedometer import read_result
+    from rockfill.experiments.oedometer_report import plot_study, write_run_report, write_study_report
+
+    if not folder.is_dir():
+        raise InputError("no such folder", source=str(folder))
+    if (folder / "summary.json").exists():
+        for p in write_run_report(read_result(folder), folder):
+            typer.echo(str(p))
+        return 0
+    runs = sorted(p.parent for p in folder.glob("*/summary.json"))
+    if not runs:
+        raise InputError("not a finished oedometer run or study", source=str(folder), field="summary.json",
+                         value="missing", allowed="FOLDER/summary.json or FOLDER/<run>/summary.json")
+    results = {p.name: read_result(p) for p in runs}
+    files = []
+    for name, r in results.items():
+        files += write_run_report(r, folder / name)
+    figs = plot_study(results, folder)
+    files += figs + write_study_report(results, folder, figures=figs)
+    for p in files:
+        typer.echo(str(p))
     return 0

@@ -8,8 +8,10 @@ results are written as CSV tables and thesis-style figures:
 * :func:`parametric_study` — q_s, M_s, M_t of Table V.4 (Figs. V.9–V.11);
 * :func:`criteria_study` — q_CN, q_oct, σ_Fm, σ_1, p (Figs. V.17–V.21);
 * :func:`compare_runs` — two runs of one sample (density scaling on and off);
-* :func:`average_runs` — the seed average of runs of one setup (for :func:`compare_runs`);
-* :func:`realisation_table` — yield, slope and fractal D of each realisation of one setup.
+* :func:`average_runs` — the seed average of runs of one setup (for :func:`compare_runs`).
+
+What each run and the study give a reader (the lab's analysis of every run, the figures, an
+HTML page) is :mod:`.oedometer_report`.
 
 ``run_study(..., workers=k)`` runs the variants side by side in ``k`` local processes.
 
@@ -28,6 +30,7 @@ import pandas as pd
 from rockfill.config import with_overrides
 from rockfill.errors import InputError
 from rockfill.experiments.oedometer import OedometerConfig, OedometerResult, OedometerTest
+from rockfill.experiments.oedometer_report import plot_study, write_run_report, write_study_report
 
 #: overrides of the quick variants
 QUICK = {"sample.n_balls": 80, "loading.final_stress": 4e6, "loading.increment": 0.5e6,
@@ -106,7 +109,8 @@ def run_in_folder(cfg: OedometerConfig, folder: Path, deposit: Path | None = Non
 
 
 def run_study(variants: dict, base: OedometerConfig | None = None, *, out_dir="oedometer_study", quick=False,
-              progress=None, workers: int = 1, log=None) -> dict[str, OedometerResult]:
+              progress=None, workers: int = 1, log=None, reports: bool = True,
+              title: str = "Virtual oedometer study") -> dict[str, OedometerResult]:
     """Run named variants ``{name: overrides}`` of ``base``; write each run's tables and a joint curve table.
 
     Each variant runs in ``out_dir/<name>`` through :func:`run_in_folder`: a study run again
@@ -118,6 +122,13 @@ def run_study(variants: dict, base: OedometerConfig | None = None, *, out_dir="o
     (the per-breakage event log is then not kept: :func:`read_result`); ``progress`` is only
     called by serial runs, ``log(text)`` too (what :func:`run_in_folder` does with each
     variant). Each run's results do not depend on ``workers``.
+
+    Written into ``out_dir``: ``curves.csv`` (every run's curve), ``study.png/svg`` (Figs. V.9,
+    V.16, V.18: σ_v–ε_v, NCL, final gradations) and, with ``reports``, ``summary.csv`` (the
+    lab's analysis of each run: yield, post-yield slope, fractal D, mass left in the initial
+    sizes; :func:`~rockfill.experiments.oedometer_report.run_summary`), ``study_cn.png/svg``
+    and ``oedometer_study.html`` titled ``title``, and each run's own figures and page
+    (``<name>/oedometer.html``).
     """
     base = OedometerConfig() if base is None else base
     out = Path(out_dir)
@@ -144,7 +155,11 @@ def run_study(variants: dict, base: OedometerConfig | None = None, *, out_dir="o
     from rockfill.report.output import write_csv
 
     write_csv(out / "curves.csv", curves)
-    plot_study(results, out)
+    figs = plot_study(results, out)
+    if reports:
+        for name, r in results.items():
+            write_run_report(r, out / name)
+        write_study_report(results, out, title=title, figures=figs)
     return results
 
 
@@ -155,16 +170,19 @@ def size_study(base=None, **kw):
         tag = f"dn{dn * 1e3:g}mm"
         v[tag] = {"sample.nominal_diameter": dn}
         v[tag + "_nobreak"] = {"sample.nominal_diameter": dn, "breakage.enabled": False}
+    kw.setdefault("title", "Oedometer tests of three sizes (Fig. V.16)")
     return run_study(v, base, **kw)
 
 
 def parametric_study(base=None, **kw):
     """q_s, M_s, M_t of Table V.4 for d_n = 2.5 mm (Figs. V.9–V.11)."""
+    kw.setdefault("title", "Parametric study of q_s, M_s and M_t (Table V.4, Figs. V.9–V.11)")
     return run_study(TABLE_V4, base, **kw)
 
 
 def criteria_study(base=None, **kw):
     """q_CN against q_oct, σ_Fm, σ_1 and p for d_n = 2.5 mm (Figs. V.17–V.21)."""
+    kw.setdefault("title", "Breakage criteria compared (Figs. V.17–V.21)")
     return run_study({c: {"breakage.criterion": c} for c in ("q_cn", "q_oct", "sigma_fm", "sigma1", "p")},
                      base, **kw)
 
@@ -307,87 +325,3 @@ def average_runs(results) -> AveragedRun:
         rows.append(pd.DataFrame(dict(level=lv, size=sizes, passing_mass=pas.mean(0),
                                       passing_mass_std=pas.std(0, ddof=ddof))))
     return AveragedRun(curve, pd.concat(rows, ignore_index=True), len(results))
-
-
-def realisation_table(results: dict, characteristic_stress: float, top: float) -> pd.DataFrame:
-    """Yield, post-yield slope and fractal dimension of each run of one setup (seeded realisations).
-
-    Parameters
-    ----------
-    results : dict
-        ``{name: OedometerResult}`` (anything with ``record``, a
-        :class:`~rockfill.records.CompressionRecord`, and ``diameters`` [m]).
-    characteristic_stress : float
-        σ_0 of the sample [Pa] (Table V.2), for the yield ratio σ_y/σ_0.
-    top : float
-        Smallest initial diameter [m]: the top of the right-hand part of N_cum
-        (:func:`rockfill.lab.fractal.developed_size_range`).
-
-    Returns
-    -------
-    DataFrame
-        One row per run: ``particles``, ``sigma_v_end`` [Pa], ``yield_stress`` [Pa] (maximum
-        curvature of e against log σ_v), ``yield_ratio``, ``slope`` (−d log e / d log σ_v from
-        2 σ_y on, Eq. V.17), ``D`` and ``D_r2`` (N_cum ∝ d^(−D), Eq. V.19) over ``d_lo``–``d_hi``
-        [m]. A figure that cannot be had from a run (too few load steps, no developed range) is NaN.
-        ``DataFrame.agg(["mean", "std"])`` gives the seed average.
-    """
-    from rockfill.lab.compression import find_yield_point, fit_post_yield_slope
-    from rockfill.lab.fractal import developed_size_range, fractal_dimension_count
-
-    rows = []
-    nan = float("nan")
-    for name, r in results.items():
-        d = np.asarray(r.diameters, float)
-        row = dict(run=name, particles=int(d.size), sigma_v_end=float(r.record.vertical_stress[-1]),
-                   yield_stress=nan, yield_ratio=nan, slope=nan, D=nan, D_r2=nan, d_lo=nan, d_hi=nan)
-        try:
-            y = find_yield_point(r.record, axes="semilog")
-            row.update(yield_stress=y.stress, yield_ratio=y.stress / characteristic_stress)
-            row["slope"] = fit_post_yield_slope(r.record, yield_point=y).slope
-        except InputError:  # too few steps, or no bend yet
-            pass
-        try:
-            lo, hi = developed_size_range(d, top=top)
-            f = fractal_dimension_count(d, d_range=(lo, hi))
-            row.update(D=f.D, D_r2=f.r2, d_lo=lo, d_hi=hi)
-        except InputError:  # nothing crushed below ``top``
-            pass
-        rows.append(row)
-    return pd.DataFrame(rows).set_index("run")
-
-
-def plot_study(results: dict, out: Path) -> list[Path]:
-    """σ_v–ε_v, NCL (log–log), final gradation by mass and N_cum–d (Figs. V.9, V.13, V.16, V.18)."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    import numpy as np
-
-    from rockfill.report.output import save_figure
-
-    fig, ax = plt.subplots(2, 2, figsize=(10, 8))
-    for name, r in results.items():
-        c = r.curve
-        ax[0, 0].plot(c["eps_v"] * 100, c["sigma_v"] / 1e6, label=name)
-        ax[0, 1].loglog(c["sigma_v"] / 1e6, c["e"], label=name)
-        g = r.gradation[r.gradation["level"] == r.gradation["level"].max()]
-        ax[1, 0].semilogx(g["size"] * 1e3, g["passing_mass"], label=name)
-        d = np.sort(r.diameters)[::-1]
-        ax[1, 1].loglog(d * 1e3, np.arange(1, d.size + 1), label=name)
-    ax[0, 0].set(xlabel=r"$\varepsilon_v$ [%]", ylabel=r"$\sigma_v$ [MPa]")
-    ax[0, 1].set(xlabel=r"$\sigma_v$ [MPa]", ylabel="e [-]")
-    ax[1, 0].set(xlabel="d [mm]", ylabel="percent finer by mass [%]")
-    ax[1, 1].set(xlabel="d [mm]", ylabel=r"$N_{cum}$ (≥ d)")
-    from matplotlib.ticker import FormatStrFormatter, LogLocator, NullFormatter
-
-    # log axes spanning about a decade (e, d): label a few minor ticks plainly, or matplotlib
-    # labels every one and they overlap
-    for axis in (ax[0, 1].yaxis, ax[1, 1].xaxis, ax[1, 0].xaxis):
-        axis.set_minor_locator(LogLocator(subs=(2.0, 3.0, 5.0)))
-        axis.set_minor_formatter(FormatStrFormatter("%g"))
-    ax[0, 1].xaxis.set_minor_formatter(NullFormatter())
-    ax[0, 1].legend(fontsize=7)
-    fig.tight_layout()
-    return save_figure(fig, out / "study")

@@ -274,12 +274,29 @@ def test_stops_once_the_particle_count_is_reached(straight, deposit):
     assert int(capped.curve["n_particles"].iloc[-1]) >= n2
 
 
-def test_study_figure_of_finished_runs(straight, tmp_path):
-    from rockfill.experiments.oedometer_studies import plot_study
+def test_study_figure_and_pages_of_finished_runs(straight, tmp_path):
+    from rockfill.experiments.oedometer_report import plot_study, run_summary, write_run_report, write_study_report
 
     res, _ = straight
     files = plot_study({"a": res, "b": res}, tmp_path)
     assert {p.suffix for p in files} == {".png", ".svg"} and all(p.stat().st_size > 10_000 for p in files)
+    run_files = write_run_report(res, tmp_path / "a")
+    names = {p.name for p in run_files}
+    assert {"analysis.csv", "oedometer.html", "fig_compression.svg", "fig_gradation.svg", "fig_cn.svg",
+            "fig_particle_stress.svg"} <= names
+    page = (tmp_path / "a" / "oedometer.html").read_text()
+    assert all(f"fig_{k}.svg" in page for k in ("compression", "gradation", "cn", "particle_stress"))
+    row = pd.read_csv(tmp_path / "a" / "analysis.csv").iloc[0]
+    assert row["particles"] == res.diameters.size and row["broken"] == res.curve["broken_total"].iloc[-1]
+    assert row["sigma_v_end"] == pytest.approx(res.curve["sigma_v"].iloc[-1], rel=1e-5)
+    study = write_study_report({"a": res, "b": res}, tmp_path, figures=files)
+    table = pd.read_csv(tmp_path / "summary.csv")
+    assert list(table["run"]) == ["a", "b"] and tmp_path / "oedometer_study.html" in study
+    assert table["particles"].tolist() == [res.diameters.size] * 2
+    assert "study.svg" in (tmp_path / "oedometer_study.html").read_text()
+    assert np.allclose(table.drop(columns=["run", "breakage"]).to_numpy(float),
+                       run_summary({"a": res}).drop(columns=["run", "breakage"]).to_numpy(float)[[0, 0]],
+                       rtol=1e-5, equal_nan=True)
 
 
 @pytest.mark.slow  # spawns two worker processes (~40 s)
@@ -294,3 +311,5 @@ def test_study_runs_side_by_side_as_in_series(straight, tmp_path):
     assert np.allclose(par["a"].record.void_ratio, res.record.void_ratio, rtol=1e-5)
     assert par["b"].config.breakage.q_s == 12e6 and par["b"].diameters.size < res.diameters.size
     assert (tmp_path / "curves.csv").exists() and (tmp_path / "a" / "summary.json").exists()
+    assert (tmp_path / "oedometer_study.html").exists() and (tmp_path / "b" / "oedometer.html").exists()
+    assert list(pd.read_csv(tmp_path / "summary.csv")["run"]) == ["a", "b"]

@@ -5,7 +5,7 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from rockfill.experiments.oedometer_studies import realisation_table
+from rockfill.experiments.oedometer_report import realisation_table
 from rockfill.records import CompressionRecord
 
 TOP = 2.2e-3  # smallest initial diameter of Table V.2, d_n = 2.5 mm [m]

@@ -1,0 +1,507 @@
+"""What a virtual oedometer run or study gives a reader: its figures, the lab's analysis, an HTML page.
+
+Room: experiments, the virtual oedometer (see :mod:`.oedometer`). Reads finished
+:class:`~rockfill.experiments.oedometer_result.OedometerResult` objects only (in memory or read
+back from their folders); the NCL and the gradation go through the same functions as a
+measured test (:mod:`rockfill.lab.compression`, :mod:`rockfill.lab.fractal`, by way of
+:func:`ncl_fits` and :func:`count_fractal_fit`). May touch :mod:`.oedometer_config`,
+:mod:`rockfill.lab`, :mod:`rockfill.report` and pandas; matplotlib only inside the plotting
+functions. Nothing here runs the engine.
+
+* :func:`run_summary` — one row per run: yield σ_y/σ_0, post-yield slope against 1/(2b)
+  (Eq. V.17), fractal dimension of N_cum (Eq. V.19), the mass left in the initial sizes;
+* :func:`realisation_table` — yield, slope and D of seeded realisations of one setup;
+* :func:`plot_study` — the joint figure of a study's runs (Figs. V.9, V.16, V.18);
+* :func:`plot_compression`, :func:`plot_gradations`, :func:`plot_cn`,
+  :func:`plot_particle_stress` — Figs. V.12, V.13, V.19 and V.21 of one run;
+* :func:`write_run_report` and :func:`write_study_report` — those figures, the summary
+  table and an HTML page into a run's or a study's folder.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from rockfill.errors import InputError
+
+__all__ = ["characteristic_stress", "count_fractal_fit", "criterion_index", "mass_in_initial_sizes", "ncl_fits",
+           "plot_cn", "plot_compression", "plot_gradations", "plot_particle_stress", "plot_study", "plot_study_cn",
+           "realisation_table", "report_levels", "run_summary", "write_run_report", "write_study_report"]
+
+#: the reference line of Figs. V.13b and V.18b: N_cum ∝ d^(−2.7), the ultimate gradation of Ch. III §6.1
+REFERENCE_FRACTAL_DIMENSION = 2.7
+
+
+def characteristic_stress(config) -> float:
+    """σ_0 of a run's sample [Pa]: ``(π/6) q_0`` at its nominal size (Eq. V.11 turned round).
+
+    ``q_0`` is the characteristic strength of the run's strength law at ``d_n``
+    (``breakage.q_s``, or Table V.2's row), so a run of the parametric study with
+    ``q_s = 5 MPa`` is normalised by its own σ_0, as the thesis normalises each size.
+    """
+    law = config.strength_law()
+    return math.pi / 6.0 * law.q0_ref
+
+
+def mass_in_initial_sizes(diameters, d_min: float) -> float:
+    """Share of the solid volume (mass) in spheres of ``d ≥ d_min`` [-].
+
+    With ``d_min`` the smallest initial diameter this is the "large particles" of Fig. V.18a:
+    the mass still in the initial size range.
+    """
+    d = np.asarray(diameters, float)
+    if d.size == 0:
+        raise InputError("no particles", field="diameters")
+    v = d * d * d
+    return float(v[d >= d_min].sum() / v.sum())
+
+
+def criterion_index(config) -> tuple[str, float, str]:
+    """The particle stress a run's criterion compares with the strength, and its scale.
+
+    Returns ``(column of the particle_stress table, factor, label)``: a particle of
+    strength ``q_s`` breaks when the column reaches ``factor · q_s`` (for ``q_cn`` while
+    ``p ≤ p_s``), as :mod:`rockfill.breakage.criteria` states for each criterion; a
+    criterion registered by a user is shown by ``q``.
+    """
+    b = config.breakage
+    table = {"q_cn": ("q", 1.0, "q"), "q": ("q", 1.0, "q"), "q_oct": ("q_oct", math.sqrt(2.0) / 3.0, "q_oct"),
+             "sigma_fm": ("sigma_fm", math.pi / 6.0, r"$F_{max}/d^2$"), "sigma1": ("sigma1", 1.0, r"$\sigma_1$"),
+             "p": ("p", 1.0 / b.m_s, "p")}
+    return table.get(b.criterion, ("q", 1.0, "q"))
+
+
+def run_summary(results: dict) -> pd.DataFrame:
+    """The thesis's figures of each run, through the lab's analysis of a measured test.
+
+    Parameters
+    ----------
+    results : dict
+        ``{name: OedometerResult}``.
+
+    Returns
+    -------
+    DataFrame
+        One row per run: ``run, nominal_diameter`` [m], ``breakage`` (the criterion, or
+        ``"none"``), ``q_s`` [Pa] (q_0 at d_n), ``sigma_0`` [Pa] (:func:`characteristic_stress`),
+        ``particles_initial``, ``particles``, ``broken``, ``sigma_v_end`` [Pa], the columns of
+        :func:`realisation_table` (``yield_stress``,
+        ``yield_ratio``, ``slope``, ``D``, ``D_r2``, ``d_lo``, ``d_hi``), ``slope_predicted``
+        (1/(2b) = m/6, Eq. V.17), ``mass_initial_sizes`` (:func:`mass_in_initial_sizes` at the
+        smallest initial size), ``cn_mean`` (at the last level, by number) and ``wall_time`` [s].
+        The yield of a run without breakage is the bend of its NCL, not crushing.
+    """
+    from rockfill.lab.compression import post_yield_slope_prediction
+
+    rows = []
+    for name, r in results.items():
+        cfg = r.config
+        s0 = characteristic_stress(cfg)
+        d_min = float(cfg.sample.grading()[0])
+        tab = realisation_table({name: r}, s0, d_min).reset_index()
+        c = r.curve
+        last = r.cn[r.cn["level"] == r.cn["level"].max()]
+        lead = dict(run=name, nominal_diameter=cfg.sample.nominal_diameter,
+                    breakage=cfg.breakage.criterion if cfg.breakage.enabled else "none",
+                    q_s=cfg.strength_law().q0_ref, sigma_0=s0, particles_initial=int(c["n_particles"].iloc[0]))
+        row = lead | {k: v for k, v in tab.iloc[0].items() if k != "run"}
+        row.update(broken=int(c["broken_total"].iloc[-1]),
+                   slope_predicted=post_yield_slope_prediction(cfg.breakage.weibull_modulus),
+                   mass_initial_sizes=mass_in_initial_sizes(r.diameters, d_min),
+                   cn_mean=float((last["cn"] * last["fraction_number"]).sum()),
+                   wall_time=float(c["wall_time"].sum()))
+        rows.append(row)
+    order = ["run", "nominal_diameter", "breakage", "q_s", "sigma_0", "particles_initial", "particles", "broken",
+             "sigma_v_end", "yield_stress", "yield_ratio", "slope", "slope_predicted", "D", "D_r2", "d_lo", "d_hi",
+             "mass_initial_sizes", "cn_mean", "wall_time"]
+    return pd.DataFrame(rows, columns=order)
+
+
+def ncl_fits(record):
+    """Yield point and post-yield line of an NCL, as the lab finds them on a measured one.
+
+    The yield is where e against log σ_v bends most (``find_yield_point(..., axes="semilog")``,
+    the plot of Fig. V.17b), the line ``fit_post_yield_slope`` from there on (Eq. V.17).
+    Returns ``(YieldPoint or None, PostYieldFit or None)``: None where a run has too few load
+    steps or no bend yet.
+    """
+    from rockfill.lab.compression import find_yield_point, fit_post_yield_slope
+
+    try:
+        y = find_yield_point(record, axes="semilog")
+    except InputError:
+        return None, None
+    try:
+        return y, fit_post_yield_slope(record, yield_point=y)
+    except InputError:
+        return y, None
+
+
+def count_fractal_fit(diameters, top: float):
+    """N_cum ∝ d^(−D) (Eq. V.19) over the right-hand part of the gradation.
+
+    The right-hand part runs from the most numerous fragment class up to ``top``, the
+    smallest initial size (:func:`rockfill.lab.fractal.developed_size_range`). Returns
+    ``(FractalFit, (d_lo, d_hi))``, or ``(None, None)`` where nothing was crushed below ``top``.
+    """
+    from rockfill.lab.fractal import developed_size_range, fractal_dimension_count
+
+    try:
+        rng = developed_size_range(diameters, top=top)
+        return fractal_dimension_count(diameters, d_range=rng), rng
+    except InputError:
+        return None, None
+
+
+def realisation_table(results: dict, characteristic_stress: float, top: float) -> pd.DataFrame:
+    """Yield, post-yield slope and fractal dimension of each run of one setup (seeded realisations).
+
+    Parameters
+    ----------
+    results : dict
+        ``{name: OedometerResult}`` (anything with ``record``, a
+        :class:`~rockfill.records.CompressionRecord`, and ``diameters`` [m]).
+    characteristic_stress : float
+        σ_0 of the sample [Pa] (Table V.2), for the yield ratio σ_y/σ_0.
+    top : float
+        Smallest initial diameter [m]: the top of the right-hand part of N_cum
+        (:func:`rockfill.lab.fractal.developed_size_range`).
+
+    Returns
+    -------
+    DataFrame
+        One row per run: ``particles``, ``sigma_v_end`` [Pa], ``yield_stress`` [Pa] (maximum
+        curvature of e against log σ_v), ``yield_ratio``, ``slope`` (−d log e / d log σ_v from
+        2 σ_y on, Eq. V.17), ``D`` and ``D_r2`` (N_cum ∝ d^(−D), Eq. V.19) over ``d_lo``–``d_hi``
+        [m]. A figure that cannot be had from a run (too few load steps, no developed range) is NaN.
+        ``DataFrame.agg(["mean", "std"])`` gives the seed average.
+    """
+    rows = []
+    nan = float("nan")
+    for name, r in results.items():
+        d = np.asarray(r.diameters, float)
+        row = dict(run=name, particles=int(d.size), sigma_v_end=float(r.record.vertical_stress[-1]),
+                   yield_stress=nan, yield_ratio=nan, slope=nan, D=nan, D_r2=nan, d_lo=nan, d_hi=nan)
+        y, line = ncl_fits(r.record)
+        if y is not None:
+            row.update(yield_stress=y.stress, yield_ratio=y.stress / characteristic_stress)
+        if line is not None:
+            row["slope"] = line.slope
+        f, rng = count_fractal_fit(d, top)
+        if f is not None:
+            row.update(D=f.D, D_r2=f.r2, d_lo=rng[0], d_hi=rng[1])
+        rows.append(row)
+    return pd.DataFrame(rows).set_index("run")
+
+
+
+def _plain_minor_ticks(*axes):
+    """Label the minor ticks 2, 3, 5 of log axes plainly.
+
+    Log axes spanning about a decade (e, d) get no major tick or one; matplotlib then labels
+    every minor tick in 10^x notation and the labels overlap.
+    """
+    from matplotlib.ticker import FormatStrFormatter, LogLocator
+
+    for axis in axes:
+        axis.set_minor_locator(LogLocator(subs=(2.0, 3.0, 5.0)))
+        axis.set_minor_formatter(FormatStrFormatter("%g"))
+
+
+def plot_study(results: dict, out: Path) -> list[Path]:
+    """σ_v–ε_v, NCL (log–log), final gradation by mass and N_cum–d (Figs. V.9, V.13, V.16, V.18)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import numpy as np
+
+    from rockfill.report.output import save_figure
+
+    fig, ax = plt.subplots(2, 2, figsize=(10, 8))
+    for name, r in results.items():
+        c = r.curve
+        ax[0, 0].plot(c["eps_v"] * 100, c["sigma_v"] / 1e6, label=name)
+        ax[0, 1].loglog(c["sigma_v"] / 1e6, c["e"], label=name)
+        g = r.gradation[r.gradation["level"] == r.gradation["level"].max()]
+        ax[1, 0].semilogx(g["size"] * 1e3, g["passing_mass"], label=name)
+        d = np.sort(r.diameters)[::-1]
+        ax[1, 1].loglog(d * 1e3, np.arange(1, d.size + 1), label=name)
+    ax[0, 0].set(xlabel=r"$\varepsilon_v$ [%]", ylabel=r"$\sigma_v$ [MPa]")
+    ax[0, 1].set(xlabel=r"$\sigma_v$ [MPa]", ylabel="e [-]")
+    ax[1, 0].set(xlabel="d [mm]", ylabel="percent finer by mass [%]")
+    ax[1, 1].set(xlabel="d [mm]", ylabel=r"$N_{cum}$ (≥ d)")
+    from matplotlib.ticker import NullFormatter
+
+    _plain_minor_ticks(ax[0, 1].yaxis, ax[1, 1].xaxis, ax[1, 0].xaxis)
+    ax[0, 1].xaxis.set_minor_formatter(NullFormatter())
+    ax[0, 1].legend(fontsize=7)
+    fig.tight_layout()
+    return save_figure(fig, out / "study")
+
+
+def report_levels(curve: pd.DataFrame, n: int = 6) -> np.ndarray:
+    """Up to ``n`` load levels spread evenly in log σ_v, the first and the last among them."""
+    lv = curve["level"].to_numpy()
+    s = curve["sigma_v"].to_numpy()
+    if lv.size <= n:
+        return lv
+    targets = np.geomspace(max(s[0], 1.0), s[-1], n)
+    pick = {int(lv[np.argmin(np.abs(np.log(s / t)))]) for t in targets} | {int(lv[0]), int(lv[-1])}
+    return np.array(sorted(pick))
+
+
+def _label(sigma):
+    return f"{sigma / 1e6:.3g} MPa"
+
+
+def plot_compression(result, axes=None):
+    """σ_v–ε_v and log e–log σ_v with the yield point and the post-yield line (Fig. V.12).
+
+    The yield and the line are those of :func:`ncl_fits`, the line drawn over the load steps
+    it was fitted to; its slope is set against 1/(2b) = m/6 of the run's Weibull modulus.
+    """
+    import matplotlib.pyplot as plt
+
+    from rockfill.lab.compression import post_yield_slope_prediction
+
+    if axes is None:
+        _, axes = plt.subplots(1, 2, figsize=(11, 4.2))
+    a1, a2 = axes
+    c = result.curve
+    a1.plot(c["eps_v"] * 100, c["sigma_v"] / 1e6, "o-", ms=2.5)
+    a1.set(xlabel=r"$\varepsilon_v$ [%]", ylabel=r"$\sigma_v$ [MPa]", title="(a) vertical stress and strain")
+    a2.loglog(c["sigma_v"] / 1e6, c["e"], "o-", ms=2.5, label="NCL")
+    y, line = ncl_fits(result.record)
+    if y is not None:
+        a2.plot(y.stress / 1e6, y.void_ratio, "s", ms=7, mfc="none", label=f"yield {y.stress / 1e6:.3g} MPa")
+    if line is not None:
+        xx = np.geomspace(*line.stress_range, 20)
+        pred = post_yield_slope_prediction(result.config.breakage.weibull_modulus)
+        a2.loglog(xx / 1e6, line.yield_void_ratio * (xx / line.yield_stress) ** -line.slope, "--", lw=2,
+                  label=f"slope {line.slope:.2f} (1/(2b) = {pred:.2f})")
+    a2.set(xlabel=r"$\sigma_v$ [MPa]", ylabel="e [-]", title="(b) void ratio, log–log")
+    _plain_minor_ticks(a2.yaxis)
+    a2.legend(fontsize=8)
+    return axes
+
+
+def plot_gradations(result, axes=None, *, levels=None):
+    """Gradation by mass (semi-log) and cumulative number N_cum(≥ d) (log–log) at some levels (Fig. V.13).
+
+    The N_cum of a level comes from its gradation by number on the run's sieves; the last
+    level's from the final diameters, with the line of :func:`count_fractal_fit` (Eq. V.19)
+    and the D = 2.7 reference.
+    """
+    import matplotlib.pyplot as plt
+
+    if axes is None:
+        _, axes = plt.subplots(1, 2, figsize=(11, 4.2))
+    a1, a2 = axes
+    c, g = result.curve, result.gradation
+    levels = report_levels(c) if levels is None else levels
+    n_of = dict(zip(c["level"], c["n_particles"]))
+    last = int(c["level"].iloc[-1])
+    for lv in levels:
+        t = g[g["level"] == lv]
+        if t.empty:
+            continue
+        lab = _label(float(t["sigma_v"].iloc[0]))
+        a1.semilogx(t["size"] * 1e3, t["passing_mass"], label=lab)
+        if lv != last:
+            n = n_of.get(lv, np.nan) * (100.0 - t["passing_count"].to_numpy()) / 100.0
+            ok = n >= 1.0
+            a2.loglog(t["size"].to_numpy()[ok] * 1e3, n[ok], label=lab)
+    d = np.sort(np.asarray(result.diameters, float))[::-1]
+    a2.loglog(d * 1e3, np.arange(1, d.size + 1), "k-", lw=1.5, label=_label(float(c["sigma_v"].iloc[-1])))
+    f, rng = count_fractal_fit(d, float(result.config.sample.grading()[0]))
+    if f is not None:
+        xx = np.geomspace(*rng, 20)
+        fit = np.exp(f.intercept) * xx ** f.slope
+        a2.loglog(xx * 1e3, fit, "r--", lw=2, label=f"D = {f.D:.2f} (fit)")
+        D0 = REFERENCE_FRACTAL_DIMENSION
+        a2.loglog(xx * 1e3, 1.5 * fit[-1] * (xx / rng[1]) ** -D0, ":", color="grey", label=f"D = {D0:g}")
+    # the sieves reach down to the comminution limit: show the sizes the sample holds
+    for ax in axes:
+        ax.set_xlim(d[-1] * 1e3 / 1.3, d[0] * 1e3 * 1.1)
+    _plain_minor_ticks(a1.xaxis, a2.xaxis)
+    a1.set(xlabel="d [mm]", ylabel="percent finer by mass [%]", title="(a) mass distribution")
+    a2.set(xlabel="d [mm]", ylabel=r"$N_{cum}$ (≥ d)", title="(b) number distribution")
+    a1.legend(fontsize=7)
+    a2.legend(fontsize=7)
+    return axes
+
+
+def plot_cn(result, axes=None, *, levels=None):
+    """Proportion of each coordination number by number and by mass at some levels (Fig. V.19)."""
+    import matplotlib.pyplot as plt
+
+    if axes is None:
+        _, axes = plt.subplots(1, 2, figsize=(11, 4.2))
+    cn = result.cn
+    all_levels = np.sort(cn["level"].unique())
+    if levels is None:
+        levels = [all_levels[0], all_levels[-1]] if all_levels.size > 1 else list(all_levels)
+    width = 0.8 / max(len(levels), 1)
+    for k, lv in enumerate(levels):
+        t = cn[cn["level"] == lv]
+        lab = _label(float(t["sigma_v"].iloc[0])) if not t.empty else str(lv)
+        for ax, col in zip(axes, ("fraction_number", "fraction_mass")):
+            ax.bar(t["cn"] + (k - (len(levels) - 1) / 2) * width, 100 * t[col], width=width, label=lab)
+    axes[0].set(xlabel="CN", ylabel="proportion by number [%]", title="(a) by number")
+    axes[1].set(xlabel="CN", ylabel="proportion by mass [%]", title="(b) by mass")
+    axes[0].legend(fontsize=8)
+    return axes
+
+
+def plot_particle_stress(result, ax=None, *, levels=None):
+    """Mean stress index of the run's criterion per size class against the mean strength (Fig. V.21).
+
+    The strength line is the size-hardened mean strength (Eq. V.12) times the criterion's
+    factor (:func:`criterion_index`); spheres with CN ≤ 1 carry no load and are left out.
+    """
+    import matplotlib.pyplot as plt
+
+    if ax is None:
+        _, ax = plt.subplots(figsize=(6.5, 4.5))
+    ps = result.particle_stress
+    col, factor, label = criterion_index(result.config)
+    levels = report_levels(result.curve) if levels is None else levels
+    for lv in levels:
+        t = ps[ps["level"] == lv]
+        if t.empty:
+            continue
+        ax.loglog(t["d_mid"] * 1e3, t[col] / 1e6, "o-", ms=3, label=_label(float(t["sigma_v"].iloc[0])))
+    if not ps.empty:
+        t = ps.drop_duplicates("d_mid").sort_values("d_mid")
+        ax.loglog(t["d_mid"] * 1e3, factor * t["q_m"] / 1e6, "k--", lw=2, label="mean strength")
+    ax.set(xlabel="d [mm]", ylabel=f"mean {label} [MPa]", title=f"particle stress ({result.config.breakage.criterion})")
+    _plain_minor_ticks(ax.xaxis)
+    ax.legend(fontsize=7)
+    return ax
+
+
+def _summary_text(row: dict) -> str:
+    def ok(key):
+        v = row.get(key)
+        return v is not None and not (isinstance(v, float) and not np.isfinite(v))
+
+    parts = [f"d_n = {row['nominal_diameter'] * 1e3:g} mm, breakage: {row['breakage']}; "
+             f"{row['particles_initial']} → {row['particles']} particles ({row['broken']} breakages) at "
+             f"σ_v = {row['sigma_v_end'] / 1e6:.3g} MPa."]
+    if ok("yield_stress"):
+        parts.append(f"Yield σ_y = {row['yield_stress'] / 1e6:.3g} MPa, σ_y/σ_0 = {row['yield_ratio']:.3g} "
+                     f"(σ_0 = {row['sigma_0'] / 1e6:.3g} MPa).")
+    else:
+        parts.append("No yield point (too few load steps, or no bend of e against log σ_v).")
+    if ok("slope"):
+        parts.append(f"Post-yield slope {row['slope']:.3f} against 1/(2b) = {row['slope_predicted']:.3f} (Eq. V.17).")
+    if ok("D"):
+        parts.append(f"Fractal D = {row['D']:.2f} (r² {row['D_r2']:.3f}) over {row['d_lo'] * 1e3:.3g}–"
+                     f"{row['d_hi'] * 1e3:.3g} mm (Eq. V.19).")
+    else:
+        parts.append("No fractal fit (nothing crushed below the initial sizes).")
+    parts.append(f"{100 * row['mass_initial_sizes']:.1f} % of the mass is still in the initial sizes.")
+    return " ".join(parts)
+
+
+def _table_for_page(summary: pd.DataFrame) -> pd.DataFrame:
+    """The summary in the units of the thesis's text (mm, MPa) for the HTML page."""
+    t = summary.copy()
+    for k in ("nominal_diameter", "d_lo", "d_hi"):
+        t[k] = t[k] * 1e3
+    for k in ("q_s", "sigma_0", "sigma_v_end", "yield_stress"):
+        t[k] = t[k] / 1e6
+    return t.rename(columns={"nominal_diameter": "d_n [mm]", "q_s": "q_s [MPa]", "sigma_0": "σ_0 [MPa]",
+                             "sigma_v_end": "σ_v end [MPa]", "yield_stress": "σ_y [MPa]", "yield_ratio": "σ_y/σ_0",
+                             "slope_predicted": "1/(2b)", "d_lo": "D from [mm]", "d_hi": "D to [mm]",
+                             "mass_initial_sizes": "mass in initial sizes", "wall_time": "wall time [s]"})
+
+
+def write_run_report(result, directory, *, name: str = "oedometer") -> list[Path]:
+    """Figures (PNG, SVG), ``analysis.csv`` (the :func:`run_summary` row) and ``<name>.html`` of one run."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from rockfill.report.html import Section, write_html_report
+    from rockfill.report.output import save_figure, write_csv
+
+    out = Path(directory)
+    summary = run_summary({result.config.name: result})
+    row = summary.iloc[0].to_dict()
+    files = [write_csv(out / "analysis.csv", summary, float_format="%.6g")]
+    figs = []
+    fig, ax = plt.subplots(1, 2, figsize=(11, 4.2))
+    plot_compression(result, ax)
+    figs += save_figure(fig, out / "fig_compression")
+    fig, ax = plt.subplots(1, 2, figsize=(11, 4.2))
+    plot_gradations(result, ax)
+    figs += save_figure(fig, out / "fig_gradation")
+    fig, ax = plt.subplots(1, 2, figsize=(11, 4.2))
+    plot_cn(result, ax)
+    figs += save_figure(fig, out / "fig_cn")
+    if not result.particle_stress.empty:
+        fig, ax = plt.subplots(figsize=(6.5, 4.5))
+        plot_particle_stress(result, ax)
+        figs += save_figure(fig, out / "fig_particle_stress")
+    files += figs
+    files.append(write_html_report(out / f"{name}.html", f"Virtual oedometer test: {result.config.name}", [
+        Section("Result", _summary_text(row), tables=[("analysis", _table_for_page(summary))],
+                figures=[p for p in figs if p.suffix == ".svg"])],
+        note="rockfill oedometer run; the NCL and gradation go through rockfill.lab as a measured test's would "
+             "(yield at the maximum curvature of e against log σ_v, N_cum over the right-hand part)."))
+    return files
+
+
+def plot_study_cn(results: dict, axes=None):
+    """Final proportion of each CN by number and by mass, one bar group per run (Fig. V.19)."""
+    import matplotlib.pyplot as plt
+
+    if axes is None:
+        _, axes = plt.subplots(1, 2, figsize=(11, 4.2))
+    width = 0.8 / max(len(results), 1)
+    for k, (name, r) in enumerate(results.items()):
+        t = r.cn[r.cn["level"] == r.cn["level"].max()]
+        for ax, col in zip(axes, ("fraction_number", "fraction_mass")):
+            ax.bar(t["cn"] + (k - (len(results) - 1) / 2) * width, 100 * t[col], width=width, label=name)
+    axes[0].set(xlabel="CN", ylabel="proportion by number [%]", title="(a) by number, last level")
+    axes[1].set(xlabel="CN", ylabel="proportion by mass [%]", title="(b) by mass, last level")
+    axes[0].legend(fontsize=7)
+    return axes
+
+
+def write_study_report(results: dict, out, *, title: str = "Virtual oedometer study",
+                       figures: list | None = None) -> list[Path]:
+    """``summary.csv`` (:func:`run_summary`), the final CN figure and ``oedometer_study.html`` of a study.
+
+    ``figures``: more figure files (the study's curves) to show on the page; their SVGs are linked.
+    """
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from rockfill.report.html import Section, write_html_report
+    from rockfill.report.output import save_figure, write_csv
+
+    out = Path(out)
+    summary = run_summary(results)
+    files = [write_csv(out / "summary.csv", summary, float_format="%.6g")]
+    fig, ax = plt.subplots(1, 2, figsize=(11, 4.2))
+    plot_study_cn(results, ax)
+    figs = list(figures or []) + save_figure(fig, out / "study_cn")
+    files += figs[len(figures or []):]
+    text = ("One row per run: the lab's analysis of its NCL (yield at the bend of e against log σ_v, the "
+            "post-yield slope against 1/(2b) of Eq. V.17) and of its final gradation (fractal D of N_cum over "
+            "the right-hand part, Eq. V.19), as on each run's own page.")
+    files.append(write_html_report(out / "oedometer_study.html", title, [
+        Section("Runs", text, tables=[("summary", _table_for_page(summary))],
+                figures=[Path(p) for p in figs if Path(p).suffix == ".svg"])],
+        note="Each run's own figures and page are in its folder (<run>/oedometer.html)."))
+    return files
