@@ -89,6 +89,9 @@ def study(which: Annotated[str, typer.Argument(help="sizes | params | criteria (
           quick: Annotated[bool, typer.Option(help="quick variants (fewer balls, lower final stress)")] = False,
           workers: Annotated[int, typer.Option(help="runs side by side, one per local process (one thread "
                                                     "each; the same runs as in series)")] = 1,
+          scheduler: Annotated[str | None, typer.Option(
+              help="Dask scheduler address tcp://… (its workers run the variants and write into --out, "
+                   "which they must share), or 'serial'")] = None,
           set_: Annotated[list[str] | None, typer.Option(
               "--set", help="override a field of the base config, section.field=value (repeatable)")] = None,
           ) -> int:
@@ -109,7 +112,7 @@ def study(which: Annotated[str, typer.Argument(help="sizes | params | criteria (
 
     con = Console(stderr=True)
     getattr(S, STUDIES[which])(base, out_dir=out, quick=quick, progress=_progress(), workers=workers,
-                               log=lambda text: con.print(f"[bold]{text}[/bold]"))
+                               log=lambda text: con.print(f"[bold]{text}[/bold]"), scheduler=scheduler)
     typer.echo(str(out / "curves.csv"))
     typer.echo(str(out / "summary.csv"))
     typer.echo(str(out / "oedometer_study.html"))

@@ -110,7 +110,7 @@ def run_in_folder(cfg: OedometerConfig, folder: Path, deposit: Path | None = Non
 
 def run_study(variants: dict, base: OedometerConfig | None = None, *, out_dir="oedometer_study", quick=False,
               progress=None, workers: int = 1, log=None, reports: bool = True,
-              title: str = "Virtual oedometer study") -> dict[str, OedometerResult]:
+              title: str = "Virtual oedometer study", scheduler: str | None = None) -> dict[str, OedometerResult]:
     """Run named variants ``{name: overrides}`` of ``base``; write each run's tables and a joint curve table.
 
     Each variant runs in ``out_dir/<name>`` through :func:`run_in_folder`: a study run again
@@ -121,7 +121,9 @@ def run_study(variants: dict, base: OedometerConfig | None = None, *, out_dir="o
     :func:`rockfill.sweep.ensemble.run_ensemble`), and reads them back from their folders
     (the per-breakage event log is then not kept: :func:`read_result`); ``progress`` is only
     called by serial runs, ``log(text)`` too (what :func:`run_in_folder` does with each
-    variant). Each run's results do not depend on ``workers``.
+    variant). Each run's results do not depend on ``workers``. ``scheduler``: the address of a
+    Dask scheduler (``tcp://host:8786``) runs the variants on its workers instead (however many
+    ``workers``); they write into ``out_dir``, which must then be on a file system they share.
 
     Written into ``out_dir``: ``curves.csv`` (every run's curve), ``study.png/svg`` (Figs. V.9,
     V.16, V.18: σ_v–ε_v, NCL, final gradations) and, with ``reports``, ``summary.csv`` (the
@@ -131,16 +133,18 @@ def run_study(variants: dict, base: OedometerConfig | None = None, *, out_dir="o
     (``<name>/oedometer.html``).
     """
     base = OedometerConfig() if base is None else base
-    out = Path(out_dir)
+    remote = scheduler not in (None, "serial")
+    # absolute: the workers of a remote scheduler may start in another folder
+    out = Path(out_dir).resolve() if remote else Path(out_dir)
     results = {}
-    if workers > 1 and len(variants) > 1:
+    if remote or (workers > 1 and len(variants) > 1 and scheduler != "serial"):
         from rockfill.experiments.oedometer import read_result
         from rockfill.sweep.ensemble import run_ensemble
 
         rows = [dict(key=name, config=_variant(base, name, over, quick, out).model_dump(mode="json"),
                      folder=str(out / name), deposit=str(out / "deposit")) for name, over in variants.items()]
-        done = run_ensemble(run_variant, rows, n_workers=min(workers, len(rows)),
-                            description=f"oedometer runs ({out})")
+        done = run_ensemble(run_variant, rows, scheduler=scheduler if remote else None,
+                            n_workers=min(workers, len(rows)), description=f"oedometer runs ({out})")
         if log:
             for key, how in zip(done["key"], done["how"]):
                 log(f"{out / key}: {_SAID[how]}")

@@ -313,3 +313,19 @@ def test_study_runs_side_by_side_as_in_series(straight, tmp_path):
     assert (tmp_path / "curves.csv").exists() and (tmp_path / "a" / "summary.json").exists()
     assert (tmp_path / "oedometer_study.html").exists() and (tmp_path / "b" / "oedometer.html").exists()
     assert list(pd.read_csv(tmp_path / "summary.csv")["run"]) == ["a", "b"]
+
+
+@pytest.mark.slow  # starts a Dask scheduler and a worker process (~30 s)
+def test_study_on_a_dask_scheduler_is_the_run_in_series(straight, tmp_path, monkeypatch):
+    # the address of a running scheduler: its worker runs the variant and writes it into out_dir
+    from distributed import LocalCluster
+
+    from rockfill.experiments.oedometer_studies import run_study
+
+    res, _ = straight
+    monkeypatch.chdir(tmp_path)
+    with LocalCluster(n_workers=1, threads_per_worker=1, processes=True, dashboard_address=":0") as cluster:
+        got = run_study({"a": {}}, tiny(), out_dir="study", scheduler=cluster.scheduler_address, reports=False)
+    assert np.array_equal(got["a"].diameters, res.diameters)
+    assert np.array_equal(got["a"].record.void_ratio, res.record.void_ratio)
+    assert (tmp_path / "study" / "a" / "summary.json").exists() and (tmp_path / "study" / "curves.csv").exists()
