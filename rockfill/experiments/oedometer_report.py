@@ -12,8 +12,8 @@ functions. Nothing here runs the engine.
   (Eq. V.17), fractal dimension of N_cum (Eq. V.19), the mass left in the initial sizes;
 * :func:`realisation_table` — yield, slope and D of seeded realisations of one setup;
 * :func:`plot_study` — the joint figure of a study's runs (Figs. V.9, V.16, V.18);
-* :func:`plot_compression`, :func:`plot_gradations`, :func:`plot_cn`,
-  :func:`plot_particle_stress` — Figs. V.12, V.13, V.19 and V.21 of one run;
+* :func:`plot_compression`, :func:`plot_gradations`, :func:`plot_cn`, :func:`plot_cn_by_size`,
+  :func:`plot_particle_stress` — Figs. V.12, V.13, V.19, V.20 and V.21 of one run;
 * :func:`write_run_report` and :func:`write_study_report` — those figures, the summary
   table and an HTML page into a run's or a study's folder.
 """
@@ -29,8 +29,9 @@ import pandas as pd
 from rockfill.errors import InputError
 
 __all__ = ["characteristic_stress", "count_fractal_fit", "criterion_index", "mass_in_initial_sizes", "ncl_fits",
-           "plot_cn", "plot_compression", "plot_gradations", "plot_particle_stress", "plot_study", "plot_study_cn",
-           "realisation_table", "report_levels", "run_summary", "write_run_report", "write_study_report"]
+           "plot_cn", "plot_cn_by_size", "plot_compression", "plot_gradations", "plot_particle_stress", "plot_study",
+           "plot_study_cn", "realisation_table", "report_levels", "run_summary", "write_run_report",
+           "write_study_report"]
 
 #: the reference line of Figs. V.13b and V.18b: N_cum ∝ d^(−2.7), the ultimate gradation of Ch. III §6.1
 REFERENCE_FRACTAL_DIMENSION = 2.7
@@ -358,6 +359,28 @@ def plot_cn(result, axes=None, *, levels=None):
     return axes
 
 
+def plot_cn_by_size(result, ax=None, *, levels=None):
+    """Mean coordination number per size class at some levels (Fig. V.20).
+
+    The mean is over all spheres of a class, rattlers too (the ``cn`` column of the
+    particle-stress table; runs written before it existed have none, and draw nothing).
+    """
+    import matplotlib.pyplot as plt
+
+    if ax is None:
+        _, ax = plt.subplots(figsize=(6.5, 4.5))
+    ps = result.particle_stress
+    if "cn" in ps.columns:
+        for lv in report_levels(result.curve) if levels is None else levels:
+            t = ps[ps["level"] == lv]
+            if not t.empty:
+                ax.semilogx(t["d_mid"] * 1e3, t["cn"], "o-", ms=3, label=_label(float(t["sigma_v"].iloc[0])))
+        ax.legend(fontsize=7)
+    ax.set(xlabel="d [mm]", ylabel="mean CN", title="coordination number by size")
+    _plain_minor_ticks(ax.xaxis)
+    return ax
+
+
 def plot_particle_stress(result, ax=None, *, levels=None):
     """Mean stress index of the run's criterion per size class against the mean strength (Fig. V.21).
 
@@ -450,6 +473,10 @@ def write_run_report(result, directory, *, name: str = "oedometer") -> list[Path
         fig, ax = plt.subplots(figsize=(6.5, 4.5))
         plot_particle_stress(result, ax)
         figs += save_figure(fig, out / "fig_particle_stress")
+        if "cn" in result.particle_stress.columns:
+            fig, ax = plt.subplots(figsize=(6.5, 4.5))
+            plot_cn_by_size(result, ax)
+            figs += save_figure(fig, out / "fig_cn_size")
     files += figs
     files.append(write_html_report(out / f"{name}.html", f"Virtual oedometer test: {result.config.name}", [
         Section("Result", _summary_text(row), tables=[("analysis", _table_for_page(summary))],

@@ -46,8 +46,9 @@ class OedometerResult:
     cn : DataFrame
         ``level, sigma_v, cn, fraction_number, fraction_mass``.
     particle_stress : DataFrame
-        ``level, sigma_v, d_lo, d_hi, d_mid, n, p, q, q_oct, sigma1, sigma_fm, q_s, q_m``
-        (means over spheres with CN > 1 in each size class [Pa]).
+        ``level, sigma_v, d_lo, d_hi, d_mid, n, cn, p, q, q_oct, sigma1, sigma_fm, q_s, q_m``
+        (means over the ``n`` spheres with CN > 1 in each size class [Pa]; ``cn`` the mean
+        coordination number of all the class's spheres, Fig. V.20).
     diameters : ndarray
         Final sphere diameters [m].
     config : OedometerConfig
@@ -127,11 +128,14 @@ def stress_rows(level, sigma, st, q_s, law: WeibullStrength, edges) -> list[dict
     ok = st.cn > 1
     out = []
     for lo, hi in zip(edges[:-1], edges[1:]):
-        sel = ok & (d >= lo) & (d < hi)
+        inside = (d >= lo) & (d < hi)
+        sel = ok & inside
         if not sel.any():
             continue
         mid = math.sqrt(lo * hi)
+        # the class's mean CN over all its spheres, rattlers too (Fig. V.20)
         out.append(dict(level=level, sigma_v=sigma, d_lo=lo, d_hi=hi, d_mid=mid, n=int(sel.sum()),
+                        cn=float(st.cn[inside].mean()),
                         p=float(st.p[sel].mean()), q=float(st.q[sel].mean()), q_oct=float(st.q_oct[sel].mean()),
                         sigma1=float(st.sigma1[sel].mean()), sigma_fm=float(st.fmax_d2[sel].mean()),
                         q_s=float(q_s[sel].mean()), q_m=float(law.mean(mid))))

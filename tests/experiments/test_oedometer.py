@@ -62,7 +62,7 @@ def test_records_every_step_and_mass_conserved(straight):
     assert np.allclose(top[["passing_mass", "passing_count"]], 100.0)
     cn = res.cn.groupby("level")[["fraction_number", "fraction_mass"]].sum()
     assert np.allclose(cn, 1.0)
-    assert {"p", "q", "q_oct", "sigma1", "sigma_fm", "q_m"} <= set(res.particle_stress.columns)
+    assert {"p", "q", "q_oct", "sigma1", "sigma_fm", "q_m", "cn"} <= set(res.particle_stress.columns)
 
 
 def test_no_fragment_below_comminution_limit(straight):
@@ -283,7 +283,7 @@ def test_study_figure_and_pages_of_finished_runs(straight, tmp_path):
     run_files = write_run_report(res, tmp_path / "a")
     names = {p.name for p in run_files}
     assert {"analysis.csv", "oedometer.html", "fig_compression.svg", "fig_gradation.svg", "fig_cn.svg",
-            "fig_particle_stress.svg"} <= names
+            "fig_particle_stress.svg", "fig_cn_size.svg"} <= names
     page = (tmp_path / "a" / "oedometer.html").read_text()
     assert all(f"fig_{k}.svg" in page for k in ("compression", "gradation", "cn", "particle_stress"))
     row = pd.read_csv(tmp_path / "a" / "analysis.csv").iloc[0]

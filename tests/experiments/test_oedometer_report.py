@@ -98,3 +98,18 @@ def test_characteristic_stress_follows_the_run_sample_size():
     for dn in (2.5, 5.0, 10.0):
         cfg = with_overrides(OedometerConfig(), {"sample.nominal_diameter": dn * 1e-3})
         assert characteristic_stress(cfg) == pytest.approx(TABLE_V2[dn].characteristic_stress, rel=1e-12)
+
+
+def test_particle_stress_rows_give_each_class_its_mean_cn_rattlers_included():
+    from rockfill.breakage.strength import WeibullStrength
+    from rockfill.experiments.oedometer_result import stress_rows
+
+    # class [1, 2) mm: CN 0, 3, 5; class [2, 4) mm: CN 1, 4
+    d = np.array([1.2, 1.5, 1.8, 2.5, 3.0]) * 1e-3
+    cn = np.array([0, 3, 5, 1, 4])
+    z = np.zeros(5)
+    st = StressState(p=z + 1e6, q=np.arange(5) * 1e6, q_oct=z, sigma1=z, fmax_d2=z, cn=cn, diameter=d)
+    rows = stress_rows(3, 5e6, st, np.full(5, 10e6), WeibullStrength(10e6, 2.5e-3), np.array([1, 2, 4]) * 1e-3)
+    assert [r["cn"] for r in rows] == [pytest.approx(8 / 3), pytest.approx(2.5)]
+    assert [r["n"] for r in rows] == [2, 1]  # the stresses are over the spheres with CN > 1
+    assert [r["q"] for r in rows] == [pytest.approx(1.5e6), pytest.approx(4e6)]
