@@ -31,6 +31,8 @@ def test_run_writes_its_files(tmp_path, capsys):
     s = json.loads((out / "summary.json").read_text())["summary"]
     c = pd.read_csv(out / "curve.csv")
     assert len(c) == 3 and s["failure_deviator"] == pytest.approx(c["q"].max(), rel=1e-5)
+    page = (out / "triaxial.html").read_text()
+    assert "triaxial.svg" in page and f"q_f = {s['failure_deviator'] / 1e3:.4g} kPa" in page
     assert len(list((out / "vtk").glob("*.vtu"))) >= 2
     # the record in the lab's layout: `rockfill lab triaxial` gives the run's own failure
     assert main(["lab", "triaxial", str(out / "triaxial_record.csv"), "--out", str(tmp_path / "lab")]) == 0

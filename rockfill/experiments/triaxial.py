@@ -168,7 +168,7 @@ class TriaxialResult:
     def write(self, directory) -> list[Path]:
         """``curve.csv``, ``gradation.csv``, ``diameters.csv``, ``initial_diameters.csv``, ``events.csv``,
         the record as a lab table (``triaxial_record.csv``, which ``rockfill lab triaxial`` reads),
-        ``summary.json`` and the figure ``triaxial.png``/``.svg``."""
+        ``summary.json``, the figure ``triaxial.png``/``.svg`` and the page ``triaxial.html``."""
         import matplotlib
 
         matplotlib.use("Agg")
@@ -192,9 +192,26 @@ class TriaxialResult:
         axes[0].set_title(f"{self.config.name}: σ_3 = {self.record.confining_stress / 1e3:g} kPa, "
                           f"d_n = {self.config.sample.nominal_diameter * 1e3:g} mm")
         fig.tight_layout()
-        out += save_figure(fig, d / "triaxial")
+        figs = save_figure(fig, d / "triaxial")
         plt.close(fig)
-        return out
+        return out + figs + [self._write_page(d, [p for p in figs if p.suffix == ".svg"])]
+
+    def _write_page(self, d: Path, figures) -> Path:
+        """``triaxial.html``: the lab's indexes of this test in words, its summary table and figure."""
+        from rockfill.report.html import Section, write_html_report
+
+        s = self.summary()
+        text = (f"d_n = {s['nominal_diameter'] * 1e3:g} mm, σ_3 = {s['confining_stress'] / 1e3:g} kPa, breakage: "
+                f"{s['criterion']}; {s['n_initial']} → {s['n_final']} particles ({s['broken_total']} breakages, "
+                f"B_r = {s['relative_breakage']:.3g}). Failure ({s['failure_criterion']}) at ε_a = "
+                f"{100 * s['failure_axial_strain']:.3g} %: q_f = {s['failure_deviator'] / 1e3:.4g} kPa, "
+                f"φ_f = {s['friction_angle_deg']:.3g}°, M_f = {s['failure_stress_ratio']:.3g}; "
+                f"E_1 = {s['secant_modulus'] / 1e6:.4g} MPa; e from {s['e_start']:.3f} to {s['e_end']:.3f}.")
+        table = pd.DataFrame([s])
+        return write_html_report(d / "triaxial.html", f"Virtual triaxial test: {self.config.name}", [
+            Section("Result", text, tables=[("summary (SI units)", table)], figures=list(figures))],
+            note="rockfill triaxial run; the curve goes through rockfill.lab's triaxial analysis as a measured "
+                 "test's would (ASTM D7181 failure: the peak, or 15 % axial strain).")
 
 
 def _record(config: TriaxialConfig, curve: pd.DataFrame) -> TriaxialRecord:
