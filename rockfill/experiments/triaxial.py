@@ -99,7 +99,8 @@ class TriaxialResult:
         platen still; NaN where nothing broke), ``sigma_3_after_breakage`` (the sides' mean
         stress then) [Pa],
         ``e``, ``height``, ``width_x``, ``width_y`` [m], ``n_particles``, ``mass`` [kg],
-        ``solid_volume`` [m³], ``mean_cn``, ``q6`` and ``q6_averaged`` (the bulk's bond order,
+        ``solid_volume`` [m³], ``mean_cn`` (walls and a membrane count as a contact of the balls
+        they push), ``q6`` and ``q6_averaged`` (the bulk's bond order,
         :meth:`TriaxialTest.bulk_bond_order`: a random packing about 0.42 and 0.20, FCC 0.575;
         NaN for a box too small to have a bulk), ``broken`` (at that reading), ``broken_total``,
         ``waves``, ``steps``, ``sim_time``, ``wall_time`` [s], ``dt`` [s], ``d_min`` [m],
@@ -580,6 +581,18 @@ class TriaxialTest:
                                  dt_target=b.target_dt if b.density_scaling else None, loading_walls=(self.top,))
 
     # ------------------------------------------------------------------ readings
+    def coordination_numbers(self) -> np.ndarray:
+        """Contacts of each ball now, walls included and a membrane too (the curve's ``mean_cn``).
+
+        The membrane is one more contact of each ball it pushes, as a wall is of the balls it
+        touches: the breakage criteria count it so
+        (:func:`~rockfill.breakage.processor.compute_sphere_stresses`).
+        """
+        cn = count_scene_contacts(self.scene, include_walls=True)
+        if self.membrane is not None:
+            cn = cn + np.any(self.scene.particles.ext_force != 0.0, axis=1)
+        return cn
+
     def _measure(self, k, eps_target, rows, extra):
         s = self.scene
         p = s.particles
@@ -592,7 +605,7 @@ class TriaxialTest:
         vol = self.volume()
         if k == 0:
             self._h0, self._v0 = h, vol
-        cn = count_scene_contacts(s, include_walls=True)
+        cn = self.coordination_numbers()
         q6, q6_avg = self.bulk_bond_order()
         if self.membrane is not None:
             # the barrel: the widest band a ball high against the two at the platens

@@ -205,3 +205,17 @@ def test_a_slender_membrane_sample_between_frictionless_platens_is_warned_of():
         warnings.simplefilter("error")
         TriaxialTest(with_overrides(TriaxialConfig(), {**slender, "sample.slenderness": 1.0}))
         TriaxialTest(with_overrides(TriaxialConfig(), MEMBRANE))  # rough platens
+
+
+def test_the_mean_cn_counts_the_membrane_as_the_breakage_criteria_do(membrane_run):
+    # the balls the membrane pushes have it as one more contact, as the cylinder's balls have
+    # the wall: the CN behind the curve's mean_cn is, ball for ball, the criteria's
+    from rockfill.breakage.processor import compute_sphere_stresses
+
+    _, res, _, _, test = membrane_run
+    held = np.any(test.scene.particles.ext_force != 0.0, axis=1)
+    assert held.sum() > 10
+    cn = test.coordination_numbers()
+    assert np.array_equal(cn, compute_sphere_stresses(test.scene).state.cn)
+    bare = compute_sphere_stresses(test.scene, include_walls=False).state.cn
+    assert np.all(cn[held] > bare[held])
