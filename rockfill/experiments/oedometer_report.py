@@ -214,24 +214,32 @@ def _plain_minor_ticks(*axes):
 
 
 def plot_study(results: dict, out: Path) -> list[Path]:
-    """σ_v–ε_v, NCL (log–log), final gradation by mass and N_cum–d (Figs. V.9, V.13, V.16, V.18)."""
+    """σ_v–ε_v, NCL (log–log), final gradation by mass and N_cum–d (Figs. V.9, V.13, V.16, V.18).
+
+    A run without breakage is dashed, in the colour of the run of the same name with it
+    (``dn5mm_nobreak`` beside ``dn5mm``), as Fig. V.16 pairs them.
+    """
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    import numpy as np
 
     from rockfill.report.output import save_figure
 
     fig, ax = plt.subplots(2, 2, figsize=(10, 8))
+    colours = {}
+    cycle = plt.rcParams["axes.prop_cycle"].by_key()["color"]
     for name, r in results.items():
+        base = name.removesuffix("_nobreak")
+        colour = colours.setdefault(base, cycle[len(colours) % len(cycle)])
+        style = dict(label=name, color=colour, ls="-" if r.config.breakage.enabled else "--")
         c = r.curve
-        ax[0, 0].plot(c["eps_v"] * 100, c["sigma_v"] / 1e6, label=name)
-        ax[0, 1].loglog(c["sigma_v"] / 1e6, c["e"], label=name)
+        ax[0, 0].plot(c["eps_v"] * 100, c["sigma_v"] / 1e6, **style)
+        ax[0, 1].loglog(c["sigma_v"] / 1e6, c["e"], **style)
         g = r.gradation[r.gradation["level"] == r.gradation["level"].max()]
-        ax[1, 0].semilogx(g["size"] * 1e3, g["passing_mass"], label=name)
+        ax[1, 0].semilogx(g["size"] * 1e3, g["passing_mass"], **style)
         d = np.sort(r.diameters)[::-1]
-        ax[1, 1].loglog(d * 1e3, np.arange(1, d.size + 1), label=name)
+        ax[1, 1].loglog(d * 1e3, np.arange(1, d.size + 1), **style)
     ax[0, 0].set(xlabel=r"$\varepsilon_v$ [%]", ylabel=r"$\sigma_v$ [MPa]")
     ax[0, 1].set(xlabel=r"$\sigma_v$ [MPa]", ylabel="e [-]")
     ax[1, 0].set(xlabel="d [mm]", ylabel="percent finer by mass [%]")
