@@ -10,9 +10,11 @@ import pandas as pd
 import pytest
 
 from rockfill.cli.__main__ import main
+from rockfill.experiments.oedometer_report import ncl_fits
 from rockfill.lab.compression import find_yield_point, read_compression_records
 
 CONFIG = Path(__file__).resolve().parents[1] / "rockfill" / "data" / "configs" / "oedometer_dn2.5.toml"
+LAB = Path(__file__).resolve().parents[1] / "rockfill" / "data" / "examples" / "compression_synthetic.csv"
 
 
 @pytest.mark.parametrize("item, field", [("loading.bogus=1", "loading.bogus"),
@@ -40,7 +42,8 @@ def test_a_quick_run_writes_its_tables_and_vtk_frames_and_the_lab_analyses_its_r
     assert lab["sigma_y [kPa]"].iloc[0] * 1e3 == pytest.approx(find_yield_point(rec).stress, rel=1e-5)  # 6 digits
     # the run's own analysis, figures and page: its yield is the lab's (e against log σ_v) on its record
     row = pd.read_csv(out / "analysis.csv").iloc[0]
-    assert row["yield_stress"] == pytest.approx(find_yield_point(rec, axes="semilog").stress, rel=1e-5)
+    row_yield = row["yield_stress"]
+    assert row_yield == pytest.approx(find_yield_point(rec, axes="semilog").stress, rel=1e-5)
     assert row["particles"] == len(pd.read_csv(out / "diameters.csv"))
     page = (out / "oedometer.html").read_text()
     assert "fig_compression.svg" in page and (out / "fig_gradation.png").stat().st_size > 10_000
@@ -58,9 +61,19 @@ def test_a_quick_run_writes_its_tables_and_vtk_frames_and_the_lab_analyses_its_r
     study = tmp_path / "study"
     study.mkdir()
     (study / "again").symlink_to(out, target_is_directory=True)
-    assert main(["oedometer", "report", str(study)]) == 0
+    assert main(["oedometer", "report", str(study), "--lab", str(LAB)]) == 0
     assert list(pd.read_csv(study / "summary.csv")["run"]) == ["again"]
     assert (study / "oedometer_study.html").exists() and (study / "study.svg").exists()
+    # the measured NCLs beside the run, through the same fits (one analysis for lab and simulation)
+    ncl = pd.read_csv(study / "ncl_lab.csv")
+    lab = read_compression_records(LAB)
+    assert list(ncl["origin"]) == ["simulation"] + ["lab"] * len(lab)
+    for rec, (_, row) in zip(lab, ncl.iloc[1:].iterrows()):
+        y, line = ncl_fits(rec)
+        assert row["test_id"] == rec.test_id and row["yield_stress"] == pytest.approx(y.stress, rel=1e-5)
+        assert row["slope"] == pytest.approx(line.slope, rel=1e-5)
+    assert ncl["yield_stress"].iloc[0] == pytest.approx(row_yield, rel=1e-5)
+    assert "study_vs_lab.svg" in (study / "oedometer_study.html").read_text()
     frames = sorted((out / "vtk").glob("oedometer_particles_*.vtu"))
     assert len(frames) == int(((curve["level"] > 0) & (curve["level"] % 4 == 0)).sum()) == 2  # levels 4 and 8
     last = meshio.read(frames[-1])
@@ -82,6 +95,18 @@ def test_a_report_of_a_folder_without_runs_is_one_line(tmp_path, capsys):
         err = capsys.readouterr().err.strip()
         assert len(err.splitlines()) == 1 and str(folder) in err
     assert not any(tmp_path.iterdir())
+
+
+def test_a_bad_lab_file_is_one_line_before_anything_runs(tmp_path, capsys):
+    bad = tmp_path / "bad.csv"
+    bad.write_text("test_id,vertical_stress [kPa],void_ratio\na,100,0.7\na,-5,0.6\n")
+    out = tmp_path / "study"
+    for argv in (["study", "sizes", "--quick", "--out", str(out), "--lab", str(bad)],
+                 ["report", str(tmp_path), "--lab", str(tmp_path / "nosuch.csv")]):
+        assert main(["oedometer", *argv]) == 2
+        err = capsys.readouterr().err.strip()
+        assert len(err.splitlines()) == 1 and ("bad.csv" in err or "nosuch.csv" in err)
+    assert not out.exists()
 
 
 def test_studies_are_listed_and_bad_study_options_are_one_line(capsys, tmp_path):

@@ -89,6 +89,9 @@ def study(which: Annotated[str, typer.Argument(help="sizes | params | criteria (
           quick: Annotated[bool, typer.Option(help="quick variants (fewer balls, lower final stress)")] = False,
           workers: Annotated[int, typer.Option(help="runs side by side, one per local process (one thread "
                                                     "each; the same runs as in series)")] = 1,
+          lab: Annotated[Path | None, typer.Option(
+              help="measured NCLs (the table `rockfill lab compression` reads) to set beside the runs "
+                   "through the same fits")] = None,
           scheduler: Annotated[str | None, typer.Option(
               help="Dask scheduler address tcp://… (its workers run the variants and write into --out, "
                    "which they must share), or 'serial'")] = None,
@@ -105,6 +108,7 @@ def study(which: Annotated[str, typer.Argument(help="sizes | params | criteria (
         raise InputError("unknown study", field="which", value=which, allowed=", ".join(STUDIES))
     if workers < 1:
         raise InputError("must be at least 1", field="--workers", value=workers)
+    records = _lab_records(lab)
     base = load_config(OedometerConfig, config) if config else OedometerConfig()
     if set_:
         base = with_overrides(base, parse_overrides(set_))
@@ -112,16 +116,29 @@ def study(which: Annotated[str, typer.Argument(help="sizes | params | criteria (
 
     con = Console(stderr=True)
     getattr(S, STUDIES[which])(base, out_dir=out, quick=quick, progress=_progress(), workers=workers,
-                               log=lambda text: con.print(f"[bold]{text}[/bold]"), scheduler=scheduler)
+                               log=lambda text: con.print(f"[bold]{text}[/bold]"), scheduler=scheduler,
+                               lab=records)
     typer.echo(str(out / "curves.csv"))
     typer.echo(str(out / "summary.csv"))
     typer.echo(str(out / "oedometer_study.html"))
     return 0
 
 
+def _lab_records(path: Path | None):
+    """The measured NCLs of ``--lab`` (read, and checked, before anything runs), or None."""
+    if path is None:
+        return None
+    from rockfill.lab.compression import read_compression_records
+
+    return read_compression_records(path)
+
+
 @app.command("report")
 def report(folder: Annotated[Path, typer.Argument(help="a finished run's folder (with summary.json), or a "
-                                                        "study's (its runs in subfolders)")]) -> int:
+                                                        "study's (its runs in subfolders)")],
+           lab: Annotated[Path | None, typer.Option(
+               help="measured NCLs (the table `rockfill lab compression` reads) to set beside a study's runs "
+                    "through the same fits")] = None) -> int:
     """Write (again) the analysis, figures and page of a finished run or study from its tables.
 
     For runs made before the pages existed, or carried on with ``--resume``: nothing is run.
@@ -132,6 +149,7 @@ def report(folder: Annotated[Path, typer.Argument(help="a finished run's folder 
 
     if not folder.is_dir():
         raise InputError("no such folder", source=str(folder))
+    records = _lab_records(lab)
     if (folder / "summary.json").exists():
         for p in write_run_report(read_result(folder), folder):
             typer.echo(str(p))
@@ -145,7 +163,7 @@ def report(folder: Annotated[Path, typer.Argument(help="a finished run's folder 
     for name, r in results.items():
         files += write_run_report(r, folder / name)
     figs = plot_study(results, folder)
-    files += figs + write_study_report(results, folder, figures=figs)
+    files += figs + write_study_report(results, folder, figures=figs, lab=records)
     for p in files:
         typer.echo(str(p))
     return 0

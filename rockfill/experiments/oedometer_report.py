@@ -29,9 +29,9 @@ import pandas as pd
 from rockfill.errors import InputError
 
 __all__ = ["characteristic_stress", "count_fractal_fit", "criterion_index", "mass_in_initial_sizes", "ncl_fits",
-           "plot_cn", "plot_cn_by_size", "plot_compression", "plot_gradations", "plot_particle_stress", "plot_study",
-           "plot_study_cn", "realisation_table", "report_levels", "run_summary", "write_run_report",
-           "write_study_report"]
+           "ncl_table", "plot_against_lab", "plot_cn", "plot_cn_by_size", "plot_compression", "plot_gradations",
+           "plot_particle_stress", "plot_study", "plot_study_cn", "realisation_table", "report_levels", "run_summary",
+           "write_run_report", "write_study_report"]
 
 #: the reference line of Figs. V.13b and V.18b: N_cum ∝ d^(−2.7), the ultimate gradation of Ch. III §6.1
 REFERENCE_FRACTAL_DIMENSION = 2.7
@@ -213,6 +213,22 @@ def _plain_minor_ticks(*axes):
         axis.set_minor_formatter(FormatStrFormatter("%g"))
 
 
+def _twin_colours(names):
+    """``colour(name)``: one colour per run name less its ``_nobreak`` (so the twins share one);
+    a name not met before (a lab test's ``test_id``) takes the next colour."""
+    import matplotlib.pyplot as plt
+
+    cycle = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    colours = {}
+
+    def colour(name):
+        return colours.setdefault(str(name).removesuffix("_nobreak"), cycle[len(colours) % len(cycle)])
+
+    for n in names:
+        colour(n)
+    return colour
+
+
 def plot_study(results: dict, out: Path) -> list[Path]:
     """σ_v–ε_v, NCL (log–log), final gradation by mass and N_cum–d (Figs. V.9, V.13, V.16, V.18).
 
@@ -227,12 +243,9 @@ def plot_study(results: dict, out: Path) -> list[Path]:
     from rockfill.report.output import save_figure
 
     fig, ax = plt.subplots(2, 2, figsize=(10, 8))
-    colours = {}
-    cycle = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    colour = _twin_colours(results)
     for name, r in results.items():
-        base = name.removesuffix("_nobreak")
-        colour = colours.setdefault(base, cycle[len(colours) % len(cycle)])
-        style = dict(label=name, color=colour, ls="-" if r.config.breakage.enabled else "--")
+        style = dict(label=name, color=colour(name), ls="-" if r.config.breakage.enabled else "--")
         c = r.curve
         ax[0, 0].plot(c["eps_v"] * 100, c["sigma_v"] / 1e6, **style)
         ax[0, 1].loglog(c["sigma_v"] / 1e6, c["e"], **style)
@@ -511,11 +524,59 @@ def plot_study_cn(results: dict, axes=None):
     return axes
 
 
+def ncl_table(records) -> pd.DataFrame:
+    """Yield and post-yield slope of compression records, simulated or measured alike (:func:`ncl_fits`).
+
+    One row per record: ``test_id, origin`` (``"simulation"`` or ``"lab"``), ``sigma_v_end``,
+    ``yield_stress`` [Pa], ``yield_void_ratio``, ``slope`` (NaN where it cannot be had).
+    """
+    rows = []
+    nan = float("nan")
+    for rec in records:
+        y, line = ncl_fits(rec)
+        rows.append(dict(test_id=rec.test_id, origin=rec.origin, sigma_v_end=float(rec.vertical_stress[-1]),
+                         yield_stress=y.stress if y else nan, yield_void_ratio=y.void_ratio if y else nan,
+                         slope=line.slope if line else nan))
+    return pd.DataFrame(rows, columns=["test_id", "origin", "sigma_v_end", "yield_stress", "yield_void_ratio",
+                                       "slope"])
+
+
+def plot_against_lab(results: dict, lab, axes=None):
+    """The study's NCLs (lines) beside measured ones (markers): e–log σ_v and log e–log σ_v (Fig. V.16b).
+
+    A lab test whose ``test_id`` is a run's name (``dn2.5mm``) is drawn in that run's colour.
+    """
+    import matplotlib.pyplot as plt
+
+    if axes is None:
+        _, axes = plt.subplots(1, 2, figsize=(11, 4.2))
+    colour = _twin_colours(results)
+    for ax, scale in zip(axes, ("semilog", "loglog")):
+        for name, r in results.items():
+            ax.plot(r.record.vertical_stress / 1e6, r.record.void_ratio, color=colour(name),
+                    ls="-" if r.config.breakage.enabled else "--", label=f"{name} (DEM)")
+        for rec in lab:
+            ax.plot(rec.vertical_stress / 1e6, rec.void_ratio, "o", ms=3, mfc="none", color=colour(rec.test_id),
+                    label=f"{rec.test_id} (lab)")
+        ax.set_xscale("log")
+        if scale == "loglog":
+            ax.set_yscale("log")
+            _plain_minor_ticks(ax.yaxis)
+        ax.set(xlabel=r"$\sigma_v$ [MPa]", ylabel="e [-]")
+    axes[0].set_title("(a) e against log σ_v")
+    axes[1].set_title("(b) log e against log σ_v")
+    axes[1].legend(fontsize=7)
+    return axes
+
+
 def write_study_report(results: dict, out, *, title: str = "Virtual oedometer study",
-                       figures: list | None = None) -> list[Path]:
+                       figures: list | None = None, lab=None) -> list[Path]:
     """``summary.csv`` (:func:`run_summary`), the final CN figure and ``oedometer_study.html`` of a study.
 
     ``figures``: more figure files (the study's curves) to show on the page; their SVGs are linked.
+    ``lab``: measured compression records (:func:`rockfill.lab.compression.read_compression_records`)
+    to set beside the runs: ``ncl_lab.csv`` (:func:`ncl_table` of the runs and of them, the same
+    fits) and the figure ``study_vs_lab`` (:func:`plot_against_lab`).
     """
     import matplotlib
 
@@ -535,8 +596,21 @@ def write_study_report(results: dict, out, *, title: str = "Virtual oedometer st
     text = ("One row per run: the lab's analysis of its NCL (yield at the bend of e against log σ_v, the "
             "post-yield slope against 1/(2b) of Eq. V.17) and of its final gradation (fractal D of N_cum over "
             "the right-hand part, Eq. V.19), as on each run's own page.")
-    files.append(write_html_report(out / "oedometer_study.html", title, [
-        Section("Runs", text, tables=[("summary", _table_for_page(summary))],
-                figures=[Path(p) for p in figs if Path(p).suffix == ".svg"])],
-        note="Each run's own figures and page are in its folder (<run>/oedometer.html)."))
+    sections = [Section("Runs", text, tables=[("summary", _table_for_page(summary))],
+                        figures=[Path(p) for p in figs if Path(p).suffix == ".svg"])]
+    if lab:
+        ncl = ncl_table([r.record for r in results.values()] + list(lab))
+        files.append(write_csv(out / "ncl_lab.csv", ncl, float_format="%.6g"))
+        fig, ax = plt.subplots(1, 2, figsize=(11, 4.2))
+        plot_against_lab(results, lab, ax)
+        lab_figs = save_figure(fig, out / "study_vs_lab")
+        files += lab_figs
+        page = ncl.assign(sigma_v_end=ncl["sigma_v_end"] / 1e6, yield_stress=ncl["yield_stress"] / 1e6).rename(
+            columns={"sigma_v_end": "σ_v end [MPa]", "yield_stress": "σ_y [MPa]", "yield_void_ratio": "e_y"})
+        sections.append(Section(
+            "Against the laboratory", "The measured NCLs through the same fits as the runs' (yield at the bend "
+            "of e against log σ_v, the post-yield slope from there on).", tables=[("NCLs", page)],
+            figures=[p for p in lab_figs if p.suffix == ".svg"]))
+    files.append(write_html_report(out / "oedometer_study.html", title, sections,
+                                   note="Each run's own figures and page are in its folder (<run>/oedometer.html)."))
     return files

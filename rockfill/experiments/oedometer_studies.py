@@ -110,7 +110,8 @@ def run_in_folder(cfg: OedometerConfig, folder: Path, deposit: Path | None = Non
 
 def run_study(variants: dict, base: OedometerConfig | None = None, *, out_dir="oedometer_study", quick=False,
               progress=None, workers: int = 1, log=None, reports: bool = True,
-              title: str = "Virtual oedometer study", scheduler: str | None = None) -> dict[str, OedometerResult]:
+              title: str = "Virtual oedometer study", scheduler: str | None = None,
+              lab=None) -> dict[str, OedometerResult]:
     """Run named variants ``{name: overrides}`` of ``base``; write each run's tables and a joint curve table.
 
     Each variant runs in ``out_dir/<name>`` through :func:`run_in_folder`: a study run again
@@ -130,7 +131,8 @@ def run_study(variants: dict, base: OedometerConfig | None = None, *, out_dir="o
     lab's analysis of each run: yield, post-yield slope, fractal D, mass left in the initial
     sizes; :func:`~rockfill.experiments.oedometer_report.run_summary`), ``study_cn.png/svg``
     and ``oedometer_study.html`` titled ``title``, and each run's own figures and page
-    (``<name>/oedometer.html``).
+    (``<name>/oedometer.html``); ``lab``, measured compression records, are set beside the runs
+    through the same fits (:func:`~rockfill.experiments.oedometer_report.write_study_report`).
     """
     base = OedometerConfig() if base is None else base
     remote = scheduler not in (None, "serial")
@@ -163,7 +165,7 @@ def run_study(variants: dict, base: OedometerConfig | None = None, *, out_dir="o
     if reports:
         for name, r in results.items():
             write_run_report(r, out / name)
-        write_study_report(results, out, title=title, figures=figs)
+        write_study_report(results, out, title=title, figures=figs, lab=lab)
     return results
 
 

@@ -113,3 +113,17 @@ def test_particle_stress_rows_give_each_class_its_mean_cn_rattlers_included():
     assert [r["cn"] for r in rows] == [pytest.approx(8 / 3), pytest.approx(2.5)]
     assert [r["n"] for r in rows] == [2, 1]  # the stresses are over the spheres with CN > 1
     assert [r["q"] for r in rows] == [pytest.approx(1.5e6), pytest.approx(4e6)]
+
+
+def test_ncl_table_puts_measured_and_simulated_records_through_the_same_fits():
+    from rockfill.experiments.oedometer_report import ncl_fits, ncl_table
+
+    sim = _result(OedometerConfig(), sigma_y=2e6, lam=0.5).record
+    r = _result(OedometerConfig(), sigma_y=3e6, lam=0.4).record
+    lab = CompressionRecord("dn2.5mm", r.vertical_stress, r.void_ratio, origin="lab")
+    short = CompressionRecord("short", r.vertical_stress[:4], r.void_ratio[:4], origin="lab")
+    t = ncl_table([sim, lab, short])
+    assert list(t["origin"]) == ["simulation", "lab", "lab"] and list(t["test_id"]) == ["x", "dn2.5mm", "short"]
+    assert t["slope"].iloc[0] == pytest.approx(0.5, rel=1e-9) and t["slope"].iloc[1] == pytest.approx(0.4, rel=1e-9)
+    assert t["yield_stress"].iloc[1] == ncl_fits(lab)[0].stress
+    assert np.isnan(t.loc[2, ["yield_stress", "yield_void_ratio", "slope"]].astype(float)).all()
