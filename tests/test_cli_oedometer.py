@@ -51,9 +51,10 @@ def test_a_quick_run_writes_its_tables_and_vtk_frames_and_the_lab_analyses_its_r
     first = pd.read_csv(out / "analysis.csv")
     (out / "analysis.csv").unlink()
     (out / "oedometer.html").unlink()
-    assert main(["oedometer", "report", str(out)]) == 0
+    assert main(["oedometer", "report", str(out), "--lab", str(LAB)]) == 0
     again = pd.read_csv(out / "analysis.csv")
-    assert (out / "oedometer.html").exists()
+    assert "vs_lab.svg" in (out / "oedometer.html").read_text()
+    assert list(pd.read_csv(out / "ncl_lab.csv")["origin"]) == ["simulation", "lab", "lab", "lab"]
     # to the digit (the NCL is read back in full precision); only the wall time is summed from 6-digit rows
     pd.testing.assert_frame_equal(again.drop(columns="wall_time"), first.drop(columns="wall_time"), check_exact=True)
     assert again["wall_time"].iloc[0] == pytest.approx(first["wall_time"].iloc[0], rel=1e-5)
@@ -102,6 +103,7 @@ def test_a_bad_lab_file_is_one_line_before_anything_runs(tmp_path, capsys):
     bad.write_text("test_id,vertical_stress [kPa],void_ratio\na,100,0.7\na,-5,0.6\n")
     out = tmp_path / "study"
     for argv in (["study", "sizes", "--quick", "--out", str(out), "--lab", str(bad)],
+                 ["run", str(CONFIG), "--quick", "--out", str(out), "--lab", str(bad)],
                  ["report", str(tmp_path), "--lab", str(tmp_path / "nosuch.csv")]):
         assert main(["oedometer", *argv]) == 2
         err = capsys.readouterr().err.strip()

@@ -23,6 +23,15 @@ def _progress():
     return show
 
 
+def _lab_records(path: Path | None):
+    """The measured NCLs of ``--lab`` (read, and checked, before anything runs), or None."""
+    if path is None:
+        return None
+    from rockfill.lab.compression import read_compression_records
+
+    return read_compression_records(path)
+
+
 @app.command("run")
 def run(config: Annotated[Path, typer.Argument(help="TOML config (sections sample, material, loading, "
                                                      "breakage, output)")],
@@ -37,9 +46,15 @@ def run(config: Annotated[Path, typer.Argument(help="TOML config (sections sampl
                           "checkpoint's (a run carried on)")] = None,
         vtk_every: Annotated[int | None, typer.Option(help="a VTK frame every N load levels "
                                                            "(output.vtk_every)")] = None,
+        lab: Annotated[Path | None, typer.Option(
+            help="measured NCLs (the table `rockfill lab compression` reads) to set beside the run "
+                 "through the same fits")] = None,
         ) -> int:
-    """Run one oedometer test; writes curve/gradation/cn/particle_stress/events/diameters CSV, summary.json, VTK,
-    and the lab's analysis of it (analysis.csv: yield, post-yield slope, fractal D), its figures and oedometer.html."""
+    """Run one oedometer test: its tables (CSV, JSON), VTK frames, and the lab's analysis, figures and page of it.
+
+    Tables: curve, gradation, cn, particle_stress, events, diameters, compression_record (CSV) and
+    summary.json; analysis.csv (yield, post-yield slope, fractal D), the fig_* figures and oedometer.html.
+    """
     from rockfill.config import load_config, parse_overrides, with_overrides
     from rockfill.errors import InputError
     from rockfill.experiments.oedometer import OedometerConfig, OedometerTest
@@ -47,6 +62,7 @@ def run(config: Annotated[Path, typer.Argument(help="TOML config (sections sampl
 
     if vtk_every is not None and vtk_every < 1:
         raise InputError("must be >= 1", field="--vtk-every", value=vtk_every)
+    records = _lab_records(lab)
     cfg = load_config(OedometerConfig, config)
     if quick:
         cfg = with_overrides(cfg, QUICK)
@@ -61,7 +77,7 @@ def run(config: Annotated[Path, typer.Argument(help="TOML config (sections sampl
                                  progress=_progress(), deposit_cache=deposit_cache)
     from rockfill.experiments.oedometer_report import write_run_report
 
-    for p in res.write(d) + write_run_report(res, d):
+    for p in res.write(d) + write_run_report(res, d, lab=records):
         typer.echo(str(p))
     return 0
 
@@ -124,21 +140,12 @@ def study(which: Annotated[str, typer.Argument(help="sizes | params | criteria (
     return 0
 
 
-def _lab_records(path: Path | None):
-    """The measured NCLs of ``--lab`` (read, and checked, before anything runs), or None."""
-    if path is None:
-        return None
-    from rockfill.lab.compression import read_compression_records
-
-    return read_compression_records(path)
-
-
 @app.command("report")
 def report(folder: Annotated[Path, typer.Argument(help="a finished run's folder (with summary.json), or a "
                                                         "study's (its runs in subfolders)")],
            lab: Annotated[Path | None, typer.Option(
-               help="measured NCLs (the table `rockfill lab compression` reads) to set beside a study's runs "
-                    "through the same fits")] = None) -> int:
+               help="measured NCLs (the table `rockfill lab compression` reads) to set beside the run or "
+                    "the study's runs through the same fits")] = None) -> int:
     """Write (again) the analysis, figures and page of a finished run or study from its tables.
 
     For runs made before the pages existed, or carried on with ``--resume``: nothing is run.
@@ -151,7 +158,7 @@ def report(folder: Annotated[Path, typer.Argument(help="a finished run's folder 
         raise InputError("no such folder", source=str(folder))
     records = _lab_records(lab)
     if (folder / "summary.json").exists():
-        for p in write_run_report(read_result(folder), folder):
+        for p in write_run_report(read_result(folder), folder, lab=records):
             typer.echo(str(p))
         return 0
     runs = sorted(p.parent for p in folder.glob("*/summary.json"))

@@ -466,8 +466,12 @@ def _table_for_page(summary: pd.DataFrame) -> pd.DataFrame:
                              "mass_initial_sizes": "mass in initial sizes", "wall_time": "wall time [s]"})
 
 
-def write_run_report(result, directory, *, name: str = "oedometer") -> list[Path]:
-    """Figures (PNG, SVG), ``analysis.csv`` (the :func:`run_summary` row) and ``<name>.html`` of one run."""
+def write_run_report(result, directory, *, name: str = "oedometer", lab=None) -> list[Path]:
+    """Figures (PNG, SVG), ``analysis.csv`` (the :func:`run_summary` row) and ``<name>.html`` of one run.
+
+    ``lab``: measured compression records to set beside the run, as :func:`write_study_report`
+    does (``ncl_lab.csv``, the figure ``vs_lab``).
+    """
     import matplotlib
 
     matplotlib.use("Agg")
@@ -499,11 +503,16 @@ def write_run_report(result, directory, *, name: str = "oedometer") -> list[Path
             plot_cn_by_size(result, ax)
             figs += save_figure(fig, out / "fig_cn_size")
     files += figs
-    files.append(write_html_report(out / f"{name}.html", f"Virtual oedometer test: {result.config.name}", [
-        Section("Result", _summary_text(row), tables=[("analysis", _table_for_page(summary))],
-                figures=[p for p in figs if p.suffix == ".svg"])],
-        note="rockfill oedometer run; the NCL and gradation go through rockfill.lab as a measured test's would "
-             "(yield at the maximum curvature of e against log σ_v, N_cum over the right-hand part)."))
+    sections = [Section("Result", _summary_text(row), tables=[("analysis", _table_for_page(summary))],
+                        figures=[p for p in figs if p.suffix == ".svg"])]
+    if lab:
+        section, lab_files = _lab_section({result.config.name: result}, lab, out, "vs_lab")
+        sections.append(section)
+        files += lab_files
+    note = ("rockfill oedometer run; the NCL and gradation go through rockfill.lab as a measured test's would "
+            "(yield at the maximum curvature of e against log σ_v, N_cum over the right-hand part).")
+    files.append(write_html_report(out / f"{name}.html", f"Virtual oedometer test: {result.config.name}", sections,
+                                   note=note))
     return files
 
 
@@ -569,6 +578,26 @@ def plot_against_lab(results: dict, lab, axes=None):
     return axes
 
 
+def _lab_section(results: dict, lab, out: Path, stem: str):
+    """``ncl_lab.csv``, the figure ``<stem>`` and the page section that set measured NCLs beside runs."""
+    import matplotlib.pyplot as plt
+
+    from rockfill.report.html import Section
+    from rockfill.report.output import save_figure, write_csv
+
+    ncl = ncl_table([r.record for r in results.values()] + list(lab))
+    files = [write_csv(out / "ncl_lab.csv", ncl, float_format="%.6g")]
+    fig, ax = plt.subplots(1, 2, figsize=(11, 4.2))
+    plot_against_lab(results, lab, ax)
+    figs = save_figure(fig, out / stem)
+    page = ncl.assign(sigma_v_end=ncl["sigma_v_end"] / 1e6, yield_stress=ncl["yield_stress"] / 1e6).rename(
+        columns={"sigma_v_end": "σ_v end [MPa]", "yield_stress": "σ_y [MPa]", "yield_void_ratio": "e_y"})
+    section = Section("Against the laboratory", "The measured NCLs through the same fits as the runs' (yield at "
+                      "the bend of e against log σ_v, the post-yield slope from there on).",
+                      tables=[("NCLs", page)], figures=[p for p in figs if p.suffix == ".svg"])
+    return section, files + figs
+
+
 def write_study_report(results: dict, out, *, title: str = "Virtual oedometer study",
                        figures: list | None = None, lab=None) -> list[Path]:
     """``summary.csv`` (:func:`run_summary`), the final CN figure and ``oedometer_study.html`` of a study.
@@ -599,18 +628,9 @@ def write_study_report(results: dict, out, *, title: str = "Virtual oedometer st
     sections = [Section("Runs", text, tables=[("summary", _table_for_page(summary))],
                         figures=[Path(p) for p in figs if Path(p).suffix == ".svg"])]
     if lab:
-        ncl = ncl_table([r.record for r in results.values()] + list(lab))
-        files.append(write_csv(out / "ncl_lab.csv", ncl, float_format="%.6g"))
-        fig, ax = plt.subplots(1, 2, figsize=(11, 4.2))
-        plot_against_lab(results, lab, ax)
-        lab_figs = save_figure(fig, out / "study_vs_lab")
-        files += lab_figs
-        page = ncl.assign(sigma_v_end=ncl["sigma_v_end"] / 1e6, yield_stress=ncl["yield_stress"] / 1e6).rename(
-            columns={"sigma_v_end": "σ_v end [MPa]", "yield_stress": "σ_y [MPa]", "yield_void_ratio": "e_y"})
-        sections.append(Section(
-            "Against the laboratory", "The measured NCLs through the same fits as the runs' (yield at the bend "
-            "of e against log σ_v, the post-yield slope from there on).", tables=[("NCLs", page)],
-            figures=[p for p in lab_figs if p.suffix == ".svg"]))
+        section, lab_files = _lab_section(results, lab, out, "study_vs_lab")
+        sections.append(section)
+        files += lab_files
     files.append(write_html_report(out / "oedometer_study.html", title, sections,
                                    note="Each run's own figures and page are in its folder (<run>/oedometer.html)."))
     return files
