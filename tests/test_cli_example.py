@@ -38,6 +38,9 @@ def test_the_example_analyses_virtual_tests_as_lab_data(tmp_path, monkeypatch):
     curve = pd.read_csv(sim / "oedometer" / "curve.csv")
     assert ncl.vertical_stress[-1] == pytest.approx(curve["sigma_v"].iloc[-1], rel=1e-5)
     assert ncl.vertical_stress[-1] >= 3e6 * 0.99
+    # its own page, whose NCL and gradation figures the index shows in the simulated section
+    assert (sim / "oedometer" / "oedometer.html").exists()
+    assert "simulated/oedometer/fig_compression.svg" in html and "simulated/oedometer/fig_gradation.svg" in html
     (tx,) = read_triaxial_records(sim / "triaxial" / "triaxial_record.csv")
     summary = json.loads((sim / "triaxial" / "summary.json").read_text())["summary"]
     indexes = pd.read_csv(tmp_path / "triaxial_simulated" / "triaxial_indexes.csv")

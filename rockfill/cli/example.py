@@ -80,6 +80,7 @@ def run_simulation_examples(out: Path, *, particles: int = 20, workers: int | No
     from rockfill.experiments.crushing_findings import valid_tests, weibull_records
     from rockfill.experiments.crushing_studies import run_study
     from rockfill.experiments.oedometer import OedometerConfig, OedometerTest
+    from rockfill.experiments.oedometer_report import write_run_report
     from rockfill.experiments.oedometer_studies import QUICK as OEDOMETER_QUICK
     from rockfill.experiments.triaxial import TriaxialTest
     from rockfill.experiments.triaxial_config import TriaxialConfig
@@ -108,8 +109,12 @@ def run_simulation_examples(out: Path, *, particles: int = 20, workers: int | No
         res = OedometerTest(cfg).run()
         res.write(sim / "oedometer")
         rep = L.compression_report(sim / "oedometer" / "compression_record.csv", out / "compression_simulated")
+        # the run's own page (Figs. V.12-V.21); its NCL and gradation figures join the lab section
+        page = write_run_report(res, sim / "oedometer")
+        rep.figures += [p for p in page if p.name in ("fig_compression.svg", "fig_gradation.svg")]
         return (f"compression (simulated: {cfg.sample.n_balls} balls of d_n = 2.5 mm, q_CN breakage, "
-                f"{int(res.curve['n_particles'].iloc[-1])} particles at the end)", rep)
+                f"{int(res.curve['n_particles'].iloc[-1])} particles at the end; the run's own page: "
+                f"simulated/oedometer/oedometer.html)", rep)
 
     def triaxial():
         cfg = with_overrides(TriaxialConfig(), {**TRIAXIAL_QUICK, "output.directory": str(sim / "triaxial")})
