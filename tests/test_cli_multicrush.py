@@ -28,6 +28,8 @@ def test_run_writes_its_files(tmp_path, capsys):
         assert (out / f).exists(), f
     s = json.loads((out / "multi_summary.json").read_text())
     assert s["summary"]["failed"] and s["summary"]["replaced"] == 12 and s["config"]["pack"]["n_balls"] == 24
+    page = (out / "multi.html").read_text()
+    assert "multi_history.svg" in page and f"{s['summary']['q_peak']:.4g}" in page
     assert len(list((out / "vtk").glob("*.vtu"))) >= 3
 
 

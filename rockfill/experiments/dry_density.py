@@ -134,7 +134,7 @@ class DryDensityResult:
     config: DryDensityConfig
 
     def write(self, out) -> list[Path]:
-        """``summary.json``, ``history.csv``, ``diameters.csv`` and the compaction figure into ``out``."""
+        """``summary.json``, ``history.csv``, ``diameters.csv``, the compaction figure and ``density.html``."""
         from rockfill.report.output import save_figure, write_csv, write_json
 
         out = Path(out)
@@ -147,6 +147,10 @@ class DryDensityResult:
         import matplotlib.pyplot as plt
 
         plt.close(fig)
+        from rockfill.report.html import write_run_page
+
+        files.append(write_run_page(out / "density.html", f"Dry density by vibration: {self.config.name}",
+                                    self.summary, files, note="rockfill density run (thesis Ch. III §5.1)"))
         return files
 
     def plot(self):

@@ -230,7 +230,7 @@ class MultiCrushingResult:
     breaks: pd.DataFrame = field(default_factory=pd.DataFrame)
 
     def write(self, out) -> list[Path]:
-        """Tables (CSV), summary (JSON) and the history figure into folder ``out``."""
+        """Tables (CSV), summary (JSON), the history figure and the page ``multi.html`` into folder ``out``."""
         import matplotlib.pyplot as plt
 
         from rockfill.report.output import save_figure, write_csv, write_json
@@ -246,6 +246,10 @@ class MultiCrushingResult:
         self.plot(ax)
         files += save_figure(fig, out / "multi_history")
         plt.close(fig)
+        from rockfill.report.html import write_run_page
+
+        files.append(write_run_page(out / "multi.html", "Multi-particle crushing test", self.summary, files,
+                                    note="rockfill multicrush run (thesis Ch. V §2, Table V.1)"))
         return [Path(f) for f in files]
 
     def plot(self, ax):

@@ -55,3 +55,16 @@ def write_html_report(path, title: str, sections: list[Section], note: str = "")
                          f"<figcaption>{html.escape(Path(fig).stem)}</figcaption></figure>")
     parts.append("</body></html>\n")
     return atomic_write_text(path, "\n".join(parts))
+
+
+def summary_table(summary: dict) -> pd.DataFrame:
+    """A run's summary as a two-column table (``quantity``, ``value``) for a page; nested values left out."""
+    rows = [(str(k), v) for k, v in summary.items() if not isinstance(v, (dict, list, tuple))]
+    return pd.DataFrame(rows, columns=["quantity", "value"]).astype({"value": object})
+
+
+def write_run_page(path, title: str, summary: dict, figures, note: str = "") -> Path:
+    """The page of one run: its summary (:func:`summary_table`, SI units) and its figures (the SVGs)."""
+    figs = [Path(f) for f in figures if Path(f).suffix == ".svg"]
+    return write_html_report(path, title, [Section("Result", tables=[("summary (SI units)", summary_table(summary))],
+                                                   figures=figs)], note=note)

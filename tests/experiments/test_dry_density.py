@@ -166,4 +166,6 @@ def test_results_are_written(small_run, tmp_path):
     _, res, _ = small_run
     files = res.write(tmp_path)
     names = {f.name for f in files}
-    assert {"summary.json", "history.csv", "diameters.csv", "compaction.png"} <= names
+    assert {"summary.json", "history.csv", "diameters.csv", "compaction.png", "density.html"} <= names
+    page = (tmp_path / "density.html").read_text()
+    assert "compaction.svg" in page and f"{res.summary['rho_d_vibrated']:.4g}" in page
