@@ -368,15 +368,22 @@ def plot_cn(result, axes=None, *, levels=None):
     all_levels = np.sort(cn["level"].unique())
     if levels is None:
         levels = [all_levels[0], all_levels[-1]] if all_levels.size > 1 else list(all_levels)
-    width = 0.8 / max(len(levels), 1)
-    for k, lv in enumerate(levels):
+    groups = []
+    for lv in levels:
         t = cn[cn["level"] == lv]
-        lab = _label(float(t["sigma_v"].iloc[0])) if not t.empty else str(lv)
+        groups.append((_label(float(t["sigma_v"].iloc[0])) if not t.empty else str(lv), t))
+    return _cn_bars(axes, groups, "")
+
+
+def _cn_bars(axes, groups, when: str):
+    """Side-by-side bars of the CN shares by number and by mass, one group ``(label, cn rows)`` each."""
+    width = 0.8 / max(len(groups), 1)
+    for k, (label, t) in enumerate(groups):
         for ax, col in zip(axes, ("fraction_number", "fraction_mass")):
-            ax.bar(t["cn"] + (k - (len(levels) - 1) / 2) * width, 100 * t[col], width=width, label=lab)
-    axes[0].set(xlabel="CN", ylabel="proportion by number [%]", title="(a) by number")
-    axes[1].set(xlabel="CN", ylabel="proportion by mass [%]", title="(b) by mass")
-    axes[0].legend(fontsize=8)
+            ax.bar(t["cn"] + (k - (len(groups) - 1) / 2) * width, 100 * t[col], width=width, label=label)
+    axes[0].set(xlabel="CN", ylabel="proportion by number [%]", title="(a) by number" + when)
+    axes[1].set(xlabel="CN", ylabel="proportion by mass [%]", title="(b) by mass" + when)
+    axes[0].legend(fontsize=7)
     return axes
 
 
@@ -522,15 +529,8 @@ def plot_study_cn(results: dict, axes=None):
 
     if axes is None:
         _, axes = plt.subplots(1, 2, figsize=(11, 4.2))
-    width = 0.8 / max(len(results), 1)
-    for k, (name, r) in enumerate(results.items()):
-        t = r.cn[r.cn["level"] == r.cn["level"].max()]
-        for ax, col in zip(axes, ("fraction_number", "fraction_mass")):
-            ax.bar(t["cn"] + (k - (len(results) - 1) / 2) * width, 100 * t[col], width=width, label=name)
-    axes[0].set(xlabel="CN", ylabel="proportion by number [%]", title="(a) by number, last level")
-    axes[1].set(xlabel="CN", ylabel="proportion by mass [%]", title="(b) by mass, last level")
-    axes[0].legend(fontsize=7)
-    return axes
+    return _cn_bars(axes, [(name, r.cn[r.cn["level"] == r.cn["level"].max()]) for name, r in results.items()],
+                    ", last level")
 
 
 def ncl_table(records) -> pd.DataFrame:
