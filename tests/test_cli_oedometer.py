@@ -62,9 +62,13 @@ def test_a_quick_run_writes_its_tables_and_vtk_frames_and_the_lab_analyses_its_r
     study = tmp_path / "study"
     study.mkdir()
     (study / "again").symlink_to(out, target_is_directory=True)
+    (study / "stray").symlink_to(out, target_is_directory=True)
+    # the study's own record of its runs and title (run_study writes it): a stray run is left out
+    (study / "study.json").write_text(json.dumps({"title": "My study", "variants": {"again": {}}}))
     assert main(["oedometer", "report", str(study), "--lab", str(LAB)]) == 0
     assert list(pd.read_csv(study / "summary.csv")["run"]) == ["again"]
-    assert (study / "oedometer_study.html").exists() and (study / "study.svg").exists()
+    assert "<title>My study</title>" in (study / "oedometer_study.html").read_text()
+    assert (study / "study.svg").exists()
     # the measured NCLs beside the run, through the same fits (one analysis for lab and simulation)
     ncl = pd.read_csv(study / "ncl_lab.csv")
     lab = read_compression_records(LAB)

@@ -3,6 +3,7 @@
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 from typing import Annotated
 
@@ -161,7 +162,11 @@ def report(folder: Annotated[Path, typer.Argument(help="a finished run's folder 
         for p in write_run_report(read_result(folder), folder, lab=records):
             typer.echo(str(p))
         return 0
-    runs = sorted(p.parent for p in folder.glob("*/summary.json"))
+    meta = folder / "study.json"
+    study = json.loads(meta.read_text()) if meta.exists() else {}
+    # a study's own runs in its order; else every finished run below the folder
+    runs = ([folder / k for k in study["variants"] if (folder / k / "summary.json").exists()] if "variants" in study
+            else sorted(p.parent for p in folder.glob("*/summary.json")))
     if not runs:
         raise InputError("not a finished oedometer run or study", source=str(folder), field="summary.json",
                          value="missing", allowed="FOLDER/summary.json or FOLDER/<run>/summary.json")
@@ -170,7 +175,8 @@ def report(folder: Annotated[Path, typer.Argument(help="a finished run's folder 
     for name, r in results.items():
         files += write_run_report(r, folder / name)
     figs = plot_study(results, folder)
-    files += figs + write_study_report(results, folder, figures=figs, lab=records)
+    files += figs + write_study_report(results, folder, figures=figs, lab=records,
+                                       title=study.get("title", "Virtual oedometer study"))
     for p in files:
         typer.echo(str(p))
     return 0

@@ -126,8 +126,9 @@ def run_study(variants: dict, base: OedometerConfig | None = None, *, out_dir="o
     Dask scheduler (``tcp://host:8786``) runs the variants on its workers instead (however many
     ``workers``); they write into ``out_dir``, which must then be on a file system they share.
 
-    Written into ``out_dir``: ``curves.csv`` (every run's curve), ``study.png/svg`` (Figs. V.9,
-    V.16, V.18: σ_v–ε_v, NCL, final gradations) and, with ``reports``, ``summary.csv`` (the
+    Written into ``out_dir``: ``study.json`` (the title and variants), ``curves.csv`` (every
+    run's curve), ``study.png/svg`` (Figs. V.9, V.16, V.18: σ_v–ε_v, NCL, final gradations)
+    and, with ``reports``, ``summary.csv`` (the
     lab's analysis of each run: yield, post-yield slope, fractal D, mass left in the initial
     sizes; :func:`~rockfill.experiments.oedometer_report.run_summary`), ``study_cn.png/svg``
     and ``oedometer_study.html`` titled ``title``, and each run's own figures and page
@@ -158,9 +159,11 @@ def run_study(variants: dict, base: OedometerConfig | None = None, *, out_dir="o
         # variants that differ only in breakage or load steps share one deposited sample
         results[name], _ = run_in_folder(cfg, out / name, out / "deposit", progress=progress, log=log)
     curves = pd.concat([r.curve.assign(run=k) for k, r in results.items()], ignore_index=True)
-    from rockfill.report.output import write_csv
+    from rockfill.report.output import write_csv, write_json
 
     write_csv(out / "curves.csv", curves)
+    # what `rockfill oedometer report` needs to write this study's page again
+    write_json(out / "study.json", dict(title=title, variants=variants, quick=quick))
     figs = plot_study(results, out)
     if reports:
         for name, r in results.items():

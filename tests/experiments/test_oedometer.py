@@ -4,6 +4,7 @@ All runs share one deposition (``deposit_cache``); the resume test restarts from
 checkpoint the straight run wrote after its first level.
 """
 
+import json
 import math
 import shutil
 
@@ -312,6 +313,7 @@ def test_study_runs_side_by_side_as_in_series(straight, tmp_path):
     assert par["b"].config.breakage.q_s == 12e6 and par["b"].diameters.size < res.diameters.size
     assert (tmp_path / "curves.csv").exists() and (tmp_path / "a" / "summary.json").exists()
     assert (tmp_path / "oedometer_study.html").exists() and (tmp_path / "b" / "oedometer.html").exists()
+    assert list(json.loads((tmp_path / "study.json").read_text())["variants"]) == ["a", "b"]
     assert list(pd.read_csv(tmp_path / "summary.csv")["run"]) == ["a", "b"]
 
 
