@@ -153,7 +153,8 @@ def report(folder: Annotated[Path, typer.Argument(help="a finished run's folder 
     """
     from rockfill.errors import InputError
     from rockfill.experiments.oedometer import read_result
-    from rockfill.experiments.oedometer_report import plot_study, write_run_report, write_study_report
+    from rockfill.experiments.oedometer_report import (plot_parameter_groups, plot_study, write_run_report,
+                                                       write_study_report)
 
     if not folder.is_dir():
         raise InputError("no such folder", source=str(folder))
@@ -174,7 +175,7 @@ def report(folder: Annotated[Path, typer.Argument(help="a finished run's folder 
     files = []
     for name, r in results.items():
         files += write_run_report(r, folder / name)
-    figs = plot_study(results, folder)
+    figs = plot_study(results, folder) + plot_parameter_groups(results, folder)  # the latter: Table V.4's
     files += figs + write_study_report(results, folder, figures=figs, lab=records,
                                        title=study.get("title", "Virtual oedometer study"))
     for p in files:

@@ -11,7 +11,8 @@ functions. Nothing here runs the engine.
 * :func:`run_summary` — one row per run: yield σ_y/σ_0, post-yield slope against 1/(2b)
   (Eq. V.17), fractal dimension of N_cum (Eq. V.19), the mass left in the initial sizes;
 * :func:`realisation_table` — yield, slope and D of seeded realisations of one setup;
-* :func:`plot_study` — the joint figure of a study's runs (Figs. V.9, V.16, V.18);
+* :func:`plot_study` — the joint figure of a study's runs (Figs. V.16, V.18), and
+  :func:`plot_parameter_groups` the parametric study's one per parameter (Figs. V.9–V.11);
 * :func:`plot_compression`, :func:`plot_gradations`, :func:`plot_cn`, :func:`plot_cn_by_size`,
   :func:`plot_particle_stress` — Figs. V.12, V.13, V.19, V.20 and V.21 of one run;
 * :func:`write_run_report` and :func:`write_study_report` — those figures, the summary
@@ -30,8 +31,8 @@ from rockfill.errors import InputError
 
 __all__ = ["characteristic_stress", "count_fractal_fit", "criterion_index", "mass_in_initial_sizes", "ncl_fits",
            "ncl_table", "plot_against_lab", "plot_cn", "plot_cn_by_size", "plot_compression", "plot_gradations",
-           "plot_particle_stress", "plot_study", "plot_study_cn", "realisation_table", "report_levels", "run_summary",
-           "write_run_report", "write_study_report"]
+           "plot_parameter_groups", "plot_particle_stress", "plot_study", "plot_study_cn", "realisation_table",
+           "report_levels", "run_summary", "write_run_report", "write_study_report"]
 
 #: the reference line of Figs. V.13b and V.18b: N_cum ∝ d^(−2.7), the ultimate gradation of Ch. III §6.1
 REFERENCE_FRACTAL_DIMENSION = 2.7
@@ -264,6 +265,52 @@ def plot_study(results: dict, out: Path) -> list[Path]:
     ax[0, 1].legend(fontsize=7)
     fig.tight_layout()
     return save_figure(fig, out / "study")
+
+
+#: the groups of Table V.4 and their figures: (name part, parameter, figure, σ_v [Pa] of the gradation)
+TABLE_V4_FIGURES = (("qs", "q_s", "V.9", 4e6), ("Ms", "M_s", "V.10", 9e6), ("Mt", "M_t", "V.11", 10e6))
+
+
+def plot_parameter_groups(results: dict, out: Path) -> list[Path]:
+    """Figs. V.9–V.11 of the parametric study: one figure per parameter of Table V.4.
+
+    Each draws the reference case and the cases that vary one parameter (names holding
+    ``_qs``, ``_Ms``, ``_Mt``, as :data:`~rockfill.experiments.oedometer_studies.TABLE_V4`):
+    (a) σ_v–ε_v, (b) log e–log σ_v, (c) the gradation by mass at the thesis's stress (4, 9 and
+    10 MPa; a run that ended below it at its last level). Returns the files (none for a group
+    without cases).
+    """
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from rockfill.report.output import save_figure
+
+    ref = {k: v for k, v in results.items() if "reference" in k}
+    files = []
+    for part, label, figure, stress in TABLE_V4_FIGURES:
+        cases = {k: v for k, v in results.items() if f"_{part}" in k}
+        if not cases:
+            continue
+        fig, ax = plt.subplots(1, 3, figsize=(15, 4.2))
+        for name, r in (ref | cases).items():
+            c = r.curve
+            ax[0].plot(c["eps_v"] * 100, c["sigma_v"] / 1e6, label=name)
+            ax[1].loglog(c["sigma_v"] / 1e6, c["e"], label=name)
+            g = r.gradation
+            lv = int(c["level"].iloc[int(np.argmin(np.abs(c["sigma_v"].to_numpy() - stress)))])
+            t = g[g["level"] == lv]
+            ax[2].semilogx(t["size"] * 1e3, t["passing_mass"], label=f"{name} ({_label(float(t['sigma_v'].iloc[0]))})")
+        ax[0].set(xlabel=r"$\varepsilon_v$ [%]", ylabel=r"$\sigma_v$ [MPa]", title="(a)")
+        ax[1].set(xlabel=r"$\sigma_v$ [MPa]", ylabel="e [-]", title="(b)")
+        ax[2].set(xlabel="d [mm]", ylabel="percent finer by mass [%]", title=f"(c) at {stress / 1e6:g} MPa")
+        _plain_minor_ticks(ax[1].yaxis, ax[2].xaxis)
+        ax[0].legend(fontsize=7)
+        ax[2].legend(fontsize=6)
+        fig.suptitle(f"Effect of {label} (Fig. {figure})")
+        files += save_figure(fig, out / f"fig_{figure.replace('.', '')}_{part}")
+    return files
 
 
 def report_levels(curve: pd.DataFrame, n: int = 6) -> np.ndarray:

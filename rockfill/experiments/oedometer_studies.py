@@ -30,7 +30,8 @@ import pandas as pd
 from rockfill.config import with_overrides
 from rockfill.errors import InputError
 from rockfill.experiments.oedometer import OedometerConfig, OedometerResult, OedometerTest
-from rockfill.experiments.oedometer_report import plot_study, write_run_report, write_study_report
+from rockfill.experiments.oedometer_report import (plot_parameter_groups, plot_study, write_run_report,
+                                                   write_study_report)
 
 #: overrides of the quick variants
 QUICK = {"sample.n_balls": 80, "loading.final_stress": 4e6, "loading.increment": 0.5e6,
@@ -111,7 +112,7 @@ def run_in_folder(cfg: OedometerConfig, folder: Path, deposit: Path | None = Non
 def run_study(variants: dict, base: OedometerConfig | None = None, *, out_dir="oedometer_study", quick=False,
               progress=None, workers: int = 1, log=None, reports: bool = True,
               title: str = "Virtual oedometer study", scheduler: str | None = None,
-              lab=None) -> dict[str, OedometerResult]:
+              lab=None, more_figures=None) -> dict[str, OedometerResult]:
     """Run named variants ``{name: overrides}`` of ``base``; write each run's tables and a joint curve table.
 
     Each variant runs in ``out_dir/<name>`` through :func:`run_in_folder`: a study run again
@@ -134,6 +135,8 @@ def run_study(variants: dict, base: OedometerConfig | None = None, *, out_dir="o
     and ``oedometer_study.html`` titled ``title``, and each run's own figures and page
     (``<name>/oedometer.html``); ``lab``, measured compression records, are set beside the runs
     through the same fits (:func:`~rockfill.experiments.oedometer_report.write_study_report`).
+    ``more_figures(results, out_dir)``: a study's own figures (files), drawn after ``study`` and
+    shown on its page.
     """
     base = OedometerConfig() if base is None else base
     remote = scheduler not in (None, "serial")
@@ -165,6 +168,8 @@ def run_study(variants: dict, base: OedometerConfig | None = None, *, out_dir="o
     # what `rockfill oedometer report` needs to write this study's page again
     write_json(out / "study.json", dict(title=title, variants=variants, quick=quick))
     figs = plot_study(results, out)
+    if more_figures is not None:
+        figs += more_figures(results, out)
     if reports:
         for name, r in results.items():
             write_run_report(r, out / name)
@@ -186,6 +191,7 @@ def size_study(base=None, **kw):
 def parametric_study(base=None, **kw):
     """q_s, M_s, M_t of Table V.4 for d_n = 2.5 mm (Figs. V.9–V.11)."""
     kw.setdefault("title", "Parametric study of q_s, M_s and M_t (Table V.4, Figs. V.9–V.11)")
+    kw.setdefault("more_figures", plot_parameter_groups)
     return run_study(TABLE_V4, base, **kw)
 
 

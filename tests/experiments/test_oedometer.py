@@ -276,7 +276,8 @@ def test_stops_once_the_particle_count_is_reached(straight, deposit):
 
 
 def test_study_figure_and_pages_of_finished_runs(straight, tmp_path):
-    from rockfill.experiments.oedometer_report import plot_study, run_summary, write_run_report, write_study_report
+    from rockfill.experiments.oedometer_report import (plot_parameter_groups, plot_study, run_summary,
+                                                       write_run_report, write_study_report)
 
     res, _ = straight
     files = plot_study({"a": res, "b": res}, tmp_path)
@@ -295,6 +296,9 @@ def test_study_figure_and_pages_of_finished_runs(straight, tmp_path):
     assert list(table["run"]) == ["a", "b"] and tmp_path / "oedometer_study.html" in study
     assert table["particles"].tolist() == [res.diameters.size] * 2
     assert "study.svg" in (tmp_path / "oedometer_study.html").read_text()
+    # Figs. V.9-V.11: a figure per parameter of Table V.4 that has cases, beside the reference
+    groups = plot_parameter_groups({"case01_reference": res, "case02_qs5": res, "case05_Ms0.5": res}, tmp_path)
+    assert sorted(p.name for p in groups) == ["fig_V10_Ms.png", "fig_V10_Ms.svg", "fig_V9_qs.png", "fig_V9_qs.svg"]
     assert np.allclose(table.drop(columns=["run", "breakage"]).to_numpy(float),
                        run_summary({"a": res}).drop(columns=["run", "breakage"]).to_numpy(float)[[0, 0]],
                        rtol=1e-5, equal_nan=True)
