@@ -282,9 +282,10 @@ def params_checks(reference, base, a, out, reuse):
     s_t = min(10e6, *(float(rp[k].curve["sigma_v"].iloc[-1]) for k in mts))
     monotone([at(k, s_t, "n_particles") for k in mts], f"particles at {s_t / 1e6:.2f} MPa fall with M_t", sign=-1)
     try:
-        from rockfill.experiments.oedometer_report import plot_study
+        from rockfill.experiments.oedometer_report import plot_parameter_groups, plot_study
 
         plot_study(rp, out / "params")
+        plot_parameter_groups(rp, out / "params")  # Figs. V.9-V.11
     except Exception as exc:  # a figure is not a check
         print(f"         figure not written: {type(exc).__name__}: {exc}")
 
