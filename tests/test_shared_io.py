@@ -85,3 +85,28 @@ def test_atomic_write_leaves_old_file_when_the_writer_fails(tmp_path):
     assert [p.name for p in tmp_path.iterdir()] == ["result.txt"]  # no temporary left behind
     atomic_savez(tmp_path / "state.ckpt", a=np.arange(3))  # any suffix: numpy must not append .npz
     assert np.load(tmp_path / "state.ckpt")["a"].tolist() == [0, 1, 2]
+
+
+def test_figures_are_saved_in_the_formats_rockfill_figure_formats_names(tmp_path, monkeypatch, capsys):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from rockfill.cli.__main__ import main
+    from rockfill.report.output import save_figure
+
+    fig, ax = plt.subplots()
+    ax.plot([0, 1], [0, 1])
+    assert [p.suffix for p in save_figure(fig, tmp_path / "a")] == [".png", ".svg"]  # the default
+    monkeypatch.setenv("ROCKFILL_FIGURE_FORMATS", "png, SVG,pdf")
+    fig, ax = plt.subplots()
+    files = save_figure(fig, tmp_path / "b")
+    assert [p.suffix for p in files] == [".png", ".svg", ".pdf"]
+    assert (tmp_path / "b.pdf").read_bytes()[:5] == b"%PDF-"
+    # a format not offered, or no svg (the pages link the SVGs): one line, before any command runs
+    for bad in ("png,svg,docx", "png,pdf"):
+        monkeypatch.setenv("ROCKFILL_FIGURE_FORMATS", bad)
+        assert main(["lab", "gradation", str(tmp_path / "nosuch.csv")]) == 2
+        err = capsys.readouterr().err.strip()
+        assert len(err.splitlines()) == 1 and "ROCKFILL_FIGURE_FORMATS" in err and "nosuch" not in err

@@ -57,6 +57,9 @@ def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``rockfill`` console script."""
     _register()
     try:
+        from rockfill.report.output import figure_formats
+
+        figure_formats()  # a bad ROCKFILL_FIGURE_FORMATS stops here, not after a run
         rv = app(args=argv, standalone_mode=False, prog_name="rockfill")
     except InputError as exc:
         print(f"rockfill: error: {exc}", file=sys.stderr)

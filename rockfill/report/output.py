@@ -60,10 +60,38 @@ def write_csv(path, df: pd.DataFrame, float_format: str = "%.6g") -> Path:
     return atomic_write_text(path, df.to_csv(index=False, float_format=float_format))
 
 
-def save_figure(fig, path_stem, formats=("png", "svg")) -> list[Path]:
-    """Save a matplotlib figure as ``<stem>.png`` and ``<stem>.svg`` (atomically), then close it."""
+#: the formats a figure may be saved in (``ROCKFILL_FIGURE_FORMATS``)
+FIGURE_FORMATS = ("png", "svg", "pdf", "eps")
+
+
+def figure_formats() -> tuple[str, ...]:
+    """The formats every figure is saved in: ``png, svg`` unless ``ROCKFILL_FIGURE_FORMATS`` says
+    otherwise (comma-separated, e.g. ``png,svg,pdf`` for a paper's PDF figures).
+
+    SVG stays among them: the HTML pages link the SVGs.
+    """
+    import os
+
+    from rockfill.errors import InputError
+
+    raw = os.environ.get("ROCKFILL_FIGURE_FORMATS", "png,svg")
+    formats = tuple(dict.fromkeys(f.strip().lower() for f in raw.split(",") if f.strip()))
+    bad = [f for f in formats if f not in FIGURE_FORMATS]
+    if bad or "svg" not in formats:
+        raise InputError("unknown figure format, or no svg" if bad else "the HTML pages need svg",
+                         source="environment", field="ROCKFILL_FIGURE_FORMATS", value=raw,
+                         allowed=f"a comma-separated choice of {', '.join(FIGURE_FORMATS)} that includes svg")
+    return formats
+
+
+def save_figure(fig, path_stem, formats=None) -> list[Path]:
+    """Save a matplotlib figure as ``<stem>.<format>`` for each format (atomically), then close it.
+
+    ``formats``: default :func:`figure_formats` (PNG and SVG, or ``ROCKFILL_FIGURE_FORMATS``).
+    """
     import matplotlib.pyplot as plt
 
+    formats = figure_formats() if formats is None else formats
     stem = Path(path_stem)
     stem.parent.mkdir(parents=True, exist_ok=True)
     written = []
