@@ -85,6 +85,16 @@ def test_a_quick_run_writes_its_tables_and_vtk_frames_and_the_lab_analyses_its_r
     n = len(pd.read_csv(out / "diameters.csv"))
     assert len(last.points) == n and {"generation", "strength", "radius"} <= set(last.point_data)
     assert np.all(last.point_data["generation"] >= 0)
+    # the force network of each frame: lines between touching centres, with their normal forces
+    nets = sorted((out / "vtk").glob("oedometer_contacts_*.vtu"))
+    assert len(nets) == len(frames)
+    net = meshio.read(nets[-1])
+    fn = net.cell_data["normal_force"][0]
+    assert len(net.points) == n and np.all(fn > 0) and 0 < net.cell_data["strong"][0].mean() < 1
+    lines = net.cells_dict["line"]
+    gap = np.linalg.norm(last.points[lines[:, 0]] - last.points[lines[:, 1]], axis=1)
+    r = last.point_data["radius"]
+    assert np.all(gap < r[lines[:, 0]] + r[lines[:, 1]])  # touching: centres closer than the radii
 
 
 def test_a_vtk_frame_every_zero_levels_is_one_line(tmp_path, capsys):

@@ -234,11 +234,15 @@ class OedometerTest:
         p = s.particles
         gen = self.processor.generations() if self.processor else np.zeros(p.n, np.int64)
         h = self.height()
+        c = s.contacts
+        # the force network of Fig. V.15: "strong" the contacts above the mean normal force
+        strong = c.fn > c.fn.mean() if c.fn.size else np.zeros(0, bool)
         self._vtk_writer.write(s.time, p.pos, p.radius, velocities=p.vel,
                                fields=dict(generation=gen, strength=p.strength),
                                walls=[cylinder_surface((0, 0, 0.5 * h), (0, 0, 1), self._rc, h),
                                       disc_surface((0, 0, 0), (0, 0, 1), self._rc),
-                                      disc_surface((0, 0, h), (0, 0, -1), self._rc)])
+                                      disc_surface((0, 0, h), (0, 0, -1), self._rc)],
+                               contacts=(c.i, c.j), contact_fields=dict(normal_force=c.fn, strong=strong))
 
     def run(self, *, checkpoint=None, resume: bool = False, progress=None, max_levels: int | None = None,
             deposit_cache=None) -> OedometerResult:

@@ -108,6 +108,30 @@ def test_series_pvd_lists_frames_and_resumes(tmp_path):
     np.testing.assert_array_equal(meshio.read(frames[-1][1]).points, pos * 7)
 
 
+def test_contacts_are_lines_between_centres_with_their_forces(tmp_path):
+    pos = np.array([[0.0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1]])
+    i, j = np.array([0, 0, 2]), np.array([1, 2, 3])
+    fn = np.array([3.0, 1.5, 0.25])
+    out = vtk.write_contacts_vtu(tmp_path / "c", pos, i, j, fields={"normal_force": fn, "strong": fn > fn.mean()})
+    m = meshio.read(out)
+    np.testing.assert_array_equal(m.points, pos)
+    np.testing.assert_array_equal(m.cells_dict["line"], np.column_stack([i, j]))
+    np.testing.assert_array_equal(m.cell_data["normal_force"][0], fn)
+    np.testing.assert_array_equal(m.cell_data["strong"][0], [1, 0, 0])
+    with pytest.raises(InputError, match="no contacts"):
+        vtk.write_contacts_vtu(tmp_path / "e.vtu", pos, [], [])
+    with pytest.raises(InputError, match="not there"):
+        vtk.write_contacts_vtu(tmp_path / "bad", pos, [0], [4])
+    with pytest.raises(InputError, match="one entry per"):
+        vtk.write_contacts_vtu(tmp_path / "bad", pos, [0, 1], [2], fields={"normal_force": [1.0, 2.0]})
+    # in a series the contacts are part 2 of a frame
+    w = vtk.VtkSeriesWriter(tmp_path / "out", prefix="run")
+    w.write(0.0, pos, np.full(4, 0.5), contacts=(i, j), contact_fields={"normal_force": fn})
+    w.write(1.0, pos, np.full(4, 0.5), contacts=(i[:0], j[:0]), contact_fields={"normal_force": fn[:0]})
+    assert [(f.name, part) for _, f, part in vtk.read_pvd(w.pvd)] == [
+        ("run_particles_000000.vtu", 0), ("run_contacts_000000.vtu", 2), ("run_particles_000001.vtu", 0)]
+
+
 def test_timeseries_round_trip_exact(tmp_path):
     f = tmp_path / "ts.csv"
     cols = ["time [s]", "force [N]", "broken", "label"]

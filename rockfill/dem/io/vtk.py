@@ -8,7 +8,11 @@
 * Walls: triangulated surfaces (``.vtu``, triangle cells) with cell data ``wall_id`` and
   optional per-wall fields; planes are square patches, discs triangle fans, cylinders
   open or capped tubes, a flexible membrane a stack of bands round its slices' hulls.
-* A ``.pvd`` collection lists the frames with their times (particles part 0, walls part 1).
+* Contacts: an unstructured grid of line cells from centre to centre (the force network),
+  with cell data such as the normal force; colour or scale the lines by it (*Tube* filter,
+  radius by ``normal_force``).
+* A ``.pvd`` collection lists the frames with their times (particles part 0, walls part 1,
+  contacts part 2).
 
 Every file is written to a temporary name in the same folder and moved into place with
 :func:`os.replace`, so a killed run leaves either the old file or the new one.
@@ -34,6 +38,7 @@ __all__ = [
     "slice_bands_surface",
     "write_particles_vtu",
     "write_walls_vtu",
+    "write_contacts_vtu",
     "write_pvd",
     "read_pvd",
     "VtkSeriesWriter",
@@ -297,6 +302,50 @@ def write_walls_vtu(path, surfaces, *, fields=None) -> Path:
     return atomic_write(path, lambda tmp: meshio.write(tmp, mesh, file_format="vtu"))
 
 
+def write_contacts_vtu(path, positions, i, j, *, fields=None) -> Path:
+    """Write sphere–sphere contacts as a ``.vtu`` of lines joining the two centres.
+
+    Parameters
+    ----------
+    path : str or Path
+        Output file (``.vtu`` added if missing).
+    positions : array_like (N, 3)
+        Sphere centres [m] (the points; a line joins rows ``i[k]`` and ``j[k]``).
+    i, j : array_like (M,)
+        Rows of the two spheres of each contact.
+    fields : dict of str to array_like, optional
+        Per-contact cell data, (M,) or (M, k), e.g. the normal force [N].
+
+    Returns
+    -------
+    Path
+    """
+    import meshio
+
+    pos = np.asarray(positions, dtype=float)
+    if pos.ndim != 2 or pos.shape[1] != 3 or not np.isfinite(pos).all():
+        raise InputError("positions must be finite with shape (n, 3)", field="positions", value=pos.shape)
+    ii, jj = np.asarray(i, dtype=np.int64).ravel(), np.asarray(j, dtype=np.int64).ravel()
+    if ii.shape != jj.shape:
+        raise InputError("i and j need one entry per contact", field="j", value=jj.shape, allowed=str(ii.shape))
+    n = pos.shape[0]
+    bad = (ii < 0) | (ii >= n) | (jj < 0) | (jj >= n)
+    if bad.any():
+        k = int(np.flatnonzero(bad)[0])
+        raise InputError("contact joins a sphere that is not there", field="i, j", row=k + 1,
+                         value=(int(ii[k]), int(jj[k])), allowed=f"0..{n - 1}")
+    m = ii.size
+    if m == 0:
+        # a grid without cells is no file meshio (or every reader) takes back
+        raise InputError("no contacts to write", field="i", value=0, allowed="at least one contact")
+    cell_data = {str(name): [_field_array(name, values, m)] for name, values in (fields or {}).items()}
+    mesh = meshio.Mesh(pos, [("line", np.column_stack([ii, jj]))], cell_data=cell_data)
+    path = Path(path)
+    if path.suffix != ".vtu":
+        path = path.with_name(path.name + ".vtu")
+    return atomic_write(path, lambda tmp: meshio.write(tmp, mesh, file_format="vtu"))
+
+
 def write_pvd(path, frames) -> Path:
     """Write a ParaView collection listing the frames of a time series.
 
@@ -385,8 +434,8 @@ class VtkSeriesWriter:
         write_pvd(self.pvd, self._frames)
 
     def write(self, time, positions, radii, *, velocities=None, fields=None, walls=None,
-              wall_fields=None) -> Path:
-        """Write one frame (spheres, and walls if given) and update the ``.pvd``.
+              wall_fields=None, contacts=None, contact_fields=None) -> Path:
+        """Write one frame (spheres, and walls and contacts if given) and update the ``.pvd``.
 
         Parameters
         ----------
@@ -398,6 +447,11 @@ class VtkSeriesWriter:
             Wall surfaces at this time.
         wall_fields : dict, optional
             Per-wall data, as :func:`write_walls_vtu`.
+        contacts : (i, j), optional
+            Sphere rows of each contact at this time (``<prefix>_contacts_<k>.vtu``, part 2; a
+            frame without contacts has no such part).
+        contact_fields : dict, optional
+            Per-contact data, as :func:`write_contacts_vtu`.
 
         Returns
         -------
@@ -415,6 +469,9 @@ class VtkSeriesWriter:
         if walls is not None:
             new.append((time, write_walls_vtu(self.directory / f"{self.prefix}_walls_{k:06d}.vtu",
                                               walls, fields=wall_fields), 1))
+        if contacts is not None and len(contacts[0]):
+            new.append((time, write_contacts_vtu(self.directory / f"{self.prefix}_contacts_{k:06d}.vtu",
+                                                 positions, contacts[0], contacts[1], fields=contact_fields), 2))
         self._frames += new
         self._count += 1
         return write_pvd(self.pvd, self._frames)
