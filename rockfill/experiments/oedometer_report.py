@@ -200,7 +200,6 @@ def realisation_table(results: dict, characteristic_stress: float, top: float) -
     return pd.DataFrame(rows).set_index("run")
 
 
-
 def _plain_minor_ticks(*axes):
     """Label the minor ticks 2, 3, 5 of log axes plainly.
 
@@ -667,8 +666,9 @@ def write_study_report(results: dict, out, *, title: str = "Virtual oedometer st
     files = [write_csv(out / "summary.csv", summary, float_format="%.6g")]
     fig, ax = plt.subplots(1, 2, figsize=(11, 4.2))
     plot_study_cn(results, ax)
-    figs = list(figures or []) + save_figure(fig, out / "study_cn")
-    files += figs[len(figures or []):]
+    cn_figs = save_figure(fig, out / "study_cn")
+    files += cn_figs
+    figs = list(figures or []) + cn_figs
     text = ("One row per run: the lab's analysis of its NCL (yield at the bend of e against log σ_v, the "
             "post-yield slope against 1/(2b) of Eq. V.17) and of its final gradation (fractal D of N_cum over "
             "the right-hand part, Eq. V.19), as on each run's own page.")
