@@ -78,7 +78,7 @@ def figure_formats() -> tuple[str, ...]:
     formats = tuple(dict.fromkeys(f.strip().lower() for f in raw.split(",") if f.strip()))
     bad = [f for f in formats if f not in FIGURE_FORMATS]
     if bad or "svg" not in formats:
-        raise InputError("unknown figure format, or no svg" if bad else "the HTML pages need svg",
+        raise InputError("unknown figure format" if bad else "no svg, which the HTML pages link",
                          source="environment", field="ROCKFILL_FIGURE_FORMATS", value=raw,
                          allowed=f"a comma-separated choice of {', '.join(FIGURE_FORMATS)} that includes svg")
     return formats
