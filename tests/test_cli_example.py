@@ -8,6 +8,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from rockfill.breakage.lab_strength import strength_from_crushing_tests
 from rockfill.cli.__main__ import main
 from rockfill.experiments import oedometer_studies, triaxial_study
 from rockfill.lab.compression import read_compression_records
@@ -31,8 +32,17 @@ def test_the_example_analyses_virtual_tests_as_lab_data(tmp_path, monkeypatch):
     runs = pd.read_csv(sim / "crushing_runs" / "weibull_runs.csv")
     lab = pd.read_csv(tmp_path / "crushing_simulated" / "crushing_particles.csv")
     assert len(lab) == 3 and np.allclose(np.sort(lab["strength"]), np.sort(runs["strength"]), rtol=1e-5)
-    assert np.allclose(crushing_strength(read_crushing_records(sim / "crushing_records.csv"))["strength"],
-                       lab["strength"], rtol=1e-5)
+    records = sim / "crushing_runs" / "weibull_crushing_records.csv"  # the study's own table
+    assert np.allclose(crushing_strength(read_crushing_records(records))["strength"], lab["strength"], rtol=1e-5)
+    # the bonded particles' Weibull set as the population balance model's strength law (--strength-from):
+    # the lab report's σ_0 and m, carried to d_n by −3/m (Eq. V.12), q_0 = (6/π)σ_0 (Eq. V.11)
+    weibull = pd.read_csv(tmp_path / "crushing_simulated" / "crushing_weibull.csv").iloc[0]
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        law = strength_from_crushing_tests(records, 2.5e-3)
+    m, s0, d_av = weibull["m (LSQ)"], weibull["sigma0 (LSQ) [MPa]"] * 1e6, weibull["d_av [mm]"] * 1e-3
+    assert law.m == pytest.approx(m, rel=1e-5)
+    assert law.law.q0_ref == pytest.approx(6 / np.pi * s0 * (2.5e-3 / d_av) ** (-3 / m), rel=1e-4)
     # the oedometer and triaxial runs: their records, read as lab tables, are their curves
     (ncl,) = read_compression_records(sim / "oedometer" / "compression_record.csv")
     curve = pd.read_csv(sim / "oedometer" / "curve.csv")

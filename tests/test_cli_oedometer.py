@@ -135,3 +135,43 @@ def test_studies_are_listed_and_bad_study_options_are_one_line(capsys, tmp_path)
         err = capsys.readouterr().err.strip()
         assert len(err.splitlines()) == 1 and field in err
     assert not any(tmp_path.iterdir())  # nothing ran
+
+
+CRUSHING = Path(__file__).resolve().parents[1] / "rockfill" / "data" / "examples" / "crushing_synthetic.csv"
+
+
+def test_a_run_takes_its_strength_law_from_crushing_tests(tmp_path, capsys):
+    from rockfill.breakage.lab_strength import strength_from_crushing_tests
+
+    out = tmp_path / "oed"
+    assert main(["oedometer", "run", str(CONFIG), "--quick", "--set", "loading.final_stress=2e6", "--out", str(out),
+                 "--strength-from", str(CRUSHING), "--size-hardening", "lab"]) == 0
+    # the example's classes are 5–40 mm: the 2.5 mm sample's σ_0 is extrapolated, and said so
+    assert "rockfill: note:" in capsys.readouterr().err
+    with pytest.warns(RuntimeWarning):
+        law = strength_from_crushing_tests(CRUSHING, 2.5e-3, hardening="lab")
+    saved = json.loads((out / "lab_strength.json").read_text())
+    breakage = json.loads((out / "summary.json").read_text())["config"]["breakage"]
+    for key, value in law.overrides().items():
+        assert breakage[key.split(".")[1]] == value == saved["overrides"][key]
+    # the run used that law: the mean strength line of its particle-stress table is the law's (Eq. V.20)
+    ps = pd.read_csv(out / "particle_stress.csv")
+    assert np.allclose(ps["q_m"], law.law.mean(ps["d_mid"].to_numpy()), rtol=1e-5)
+    row = pd.read_csv(out / "analysis.csv").iloc[0]
+    assert row["sigma_0"] == pytest.approx(law.sigma0_nominal, rel=1e-5)
+    assert row["slope_predicted"] == pytest.approx(1 / (2 * -law.size_fit.b), rel=1e-5)
+    page = (out / "oedometer.html").read_text()
+    assert "Strength law from crushing tests" in page and "fig_lab_strength.svg" in page
+
+
+def test_bad_strength_options_are_one_line_before_anything_runs(tmp_path, capsys):
+    out = tmp_path / "oed"
+    for extra, said in ((["--strength-from", str(tmp_path / "nosuch.csv")], "nosuch.csv"),
+                        (["--strength-from", str(CRUSHING), "--strength-fit", "ml"], "--strength-fit"),
+                        (["--strength-from", str(CRUSHING), "--size-hardening", "x"], "--size-hardening"),
+                        (["--strength-from", str(CRUSHING), "--set", "breakage.q_s=5e6"], "breakage.q_s")):
+        for argv in (["run", str(CONFIG)], ["study", "sizes"]):
+            assert main(["oedometer", *argv, "--quick", "--out", str(out), *extra]) == 2
+            err = capsys.readouterr().err.strip()
+            assert len(err.splitlines()) == 1 and said in err
+    assert not out.exists()

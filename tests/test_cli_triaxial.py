@@ -2,12 +2,15 @@
 goes through the lab's triaxial analysis and reads its tests back, and bad input gets one line."""
 
 import json
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
 import pytest
 
 from rockfill.cli.__main__ import main
+
+CRUSHING = Path(__file__).resolve().parents[1] / "rockfill" / "data" / "examples" / "crushing_synthetic.csv"
 
 #: 150 balls, a fast fall and platen, 1 % increments to 2 %, rigid particles
 SMALL = ["--set", "sample.n_balls=150", "--set", "loading.deposit_gravity=200", "--set",
@@ -72,6 +75,21 @@ def test_study_of_two_sizes_and_two_seeds_through_the_lab_analysis(tmp_path, cap
     assert np.all(pd.read_csv(out / "triaxial_runs.csv")["how"] == "reused")
 
 
+def test_a_size_without_a_table_v2_row_runs_on_a_law_from_crushing_tests(tmp_path, capsys):
+    from rockfill.breakage.lab_strength import strength_from_crushing_tests
+
+    out = tmp_path / "out"
+    small = SMALL[:-2]  # with breakage
+    assert main(["triaxial", "run", "--out", str(out), "--quiet", *small, "--set", "sample.nominal_diameter=8e-3",
+                 "--set", "sample.d_min=7.2e-3", "--set", "sample.d_max=8.8e-3", "--strength-from", str(CRUSHING)]) == 0
+    assert "rockfill: note:" not in capsys.readouterr().err  # 8 mm lies among the example's classes
+    law = strength_from_crushing_tests(CRUSHING, 8e-3)
+    breakage = json.loads((out / "summary.json").read_text())["config"]["breakage"]
+    assert breakage["enabled"] and breakage["q_s"] == law.law.q0_ref and breakage["strength_diameter"] == 8e-3
+    assert "Strength law from crushing tests" in (out / "triaxial.html").read_text()
+    assert (out / "fig_lab_strength.png").exists()
+
+
 @pytest.mark.parametrize("args, said", [
     (["triaxial", "run", "--set", "loading.confining_stres=3e5"], "loading.confining_stres"),
     (["triaxial", "run", "--set", "sample.nominal_diameter=7e-3"], "Table V.2"),
@@ -80,6 +98,11 @@ def test_study_of_two_sizes_and_two_seeds_through_the_lab_analysis(tmp_path, cap
     (["triaxial", "study", "--no-crushable", "--no-rigid"], "nothing to run"),
     (["triaxial", "study", "--seeds", "0"], "--seeds"),
     (["triaxial", "run", "--vtk-every", "0"], "--vtk-every"),
+    (["triaxial", "run", "--strength-from", "nosuch.csv"], "nosuch.csv"),
+    (["triaxial", "study", "--strength-from", "nosuch.csv"], "nosuch.csv"),
+    (["triaxial", "run", "--strength-from", str(CRUSHING), "--size-hardening", "x"], "--size-hardening"),
+    (["triaxial", "run", "--strength-from", str(CRUSHING), "--set", "breakage.weibull_modulus=3"],
+     "breakage.weibull_modulus"),
 ])
 def test_bad_input_gets_one_line(args, said, capsys):
     assert main(args) == 2

@@ -9,6 +9,9 @@ characteristic value hardens with decreasing size:
 anchored at the sample's nominal size with Table V.2, whose ``q_s`` column is
 ``(6/π)·σ_f`` of the characteristic tensile stress (Eq. V.11) and ``p_s = q_s/M_s``
 (Eq. V.9). ``M_t`` may come from the rock's friction angle (Eq. V.8).
+
+A law may instead harden with a measured exponent ``b`` (Eq. IV.5, ``q_0 ∝ d^b``) in place of
+Eq. V.12's ``−3/m``: :mod:`rockfill.breakage.lab_strength` anchors the law on crushing tests.
 """
 
 from __future__ import annotations
@@ -125,7 +128,8 @@ def m_t_from_friction(phi_rock):
     return (6.0 * s / (3.0 - s))[()]
 
 
-def characteristic_strength(diameter, q0_ref: float, d_ref: float, m: float = WEIBULL_MODULUS):
+def characteristic_strength(diameter, q0_ref: float, d_ref: float, m: float = WEIBULL_MODULUS,
+                            exponent: float | None = None):
     """Size-hardened characteristic strength ``q_0(d) = q_0,ref (d/d_ref)^(−3/m)``.
 
     Parameters
@@ -138,6 +142,8 @@ def characteristic_strength(diameter, q0_ref: float, d_ref: float, m: float = WE
         Reference diameter [m].
     m : float
         Weibull modulus.
+    exponent : float, optional
+        Size-effect exponent ``b`` of ``q_0 ∝ d^b`` (Eq. IV.5), ≤ 0; default ``−3/m``.
 
     Returns
     -------
@@ -152,7 +158,18 @@ def characteristic_strength(diameter, q0_ref: float, d_ref: float, m: float = WE
     _positive("q0_ref", q0_ref)
     _positive("d_ref", d_ref)
     _positive("m", m)
-    return (q0_ref * power(d / d_ref, -3.0 / m))[()]
+    return (q0_ref * power(d / d_ref, hardening_exponent(m, exponent)))[()]
+
+
+def hardening_exponent(m: float, exponent: float | None = None) -> float:
+    """The exponent ``b`` of ``q_0 ∝ d^b``: ``exponent`` if given (≤ 0, finite), else ``−3/m`` (Eq. V.12)."""
+    if exponent is None:
+        return -3.0 / m
+    b = float(exponent)
+    if not (math.isfinite(b) and b <= 0):
+        raise InputError("size-hardening exponent must be finite and <= 0 (smaller particles stronger)",
+                         field="size_exponent", value=exponent, allowed="<= 0")
+    return b
 
 
 @dataclass(frozen=True)
@@ -167,15 +184,24 @@ class WeibullStrength:
         Reference (nominal) diameter [m].
     m : float
         Weibull modulus (3.24, Table V.3).
+    size_exponent : float, optional
+        ``b`` of ``q_0 ∝ d^b`` (Eq. IV.5), ≤ 0; None: ``−3/m`` (Eq. V.12).
     """
 
     q0_ref: float
     d_ref: float
     m: float = WEIBULL_MODULUS
+    size_exponent: float | None = None
 
     def __post_init__(self):
         for name in ("q0_ref", "d_ref", "m"):
             _positive(name, getattr(self, name))
+        hardening_exponent(self.m, self.size_exponent)
+
+    @property
+    def exponent(self) -> float:
+        """``b`` of ``q_0 ∝ d^b``: ``size_exponent``, or ``−3/m`` (Eq. V.12)."""
+        return hardening_exponent(self.m, self.size_exponent)
 
     @classmethod
     def from_table_v2(cls, nominal_diameter: float, *, m: float = WEIBULL_MODULUS,
@@ -200,8 +226,8 @@ class WeibullStrength:
         return cls(q0_ref=row.q_s_printed if printed else row.q_s, d_ref=row.nominal_diameter, m=m)
 
     def characteristic(self, diameter):
-        """``q_0(d)`` [Pa] (Eq. V.12)."""
-        return characteristic_strength(diameter, self.q0_ref, self.d_ref, self.m)
+        """``q_0(d)`` [Pa] (Eq. V.12, or Eq. IV.5 with ``size_exponent``)."""
+        return characteristic_strength(diameter, self.q0_ref, self.d_ref, self.m, self.size_exponent)
 
     def mean(self, diameter):
         """Mean strength ``q_0(d) Γ(1 + 1/m)`` [Pa] (Eq. V.20)."""

@@ -77,17 +77,15 @@ def run_simulation_examples(out: Path, *, particles: int = 20, workers: int | No
     from tqdm.auto import tqdm
 
     from rockfill.config import load_config, with_overrides
-    from rockfill.experiments.crushing_findings import valid_tests, weibull_records
-    from rockfill.experiments.crushing_studies import run_study
+    from rockfill.experiments.crushing_findings import valid_tests
+    from rockfill.experiments.crushing_studies import WEIBULL_RECORDS, run_study
     from rockfill.experiments.oedometer import OedometerConfig, OedometerTest
     from rockfill.experiments.oedometer_report import write_run_report
     from rockfill.experiments.oedometer_studies import QUICK as OEDOMETER_QUICK
     from rockfill.experiments.triaxial import TriaxialTest
     from rockfill.experiments.triaxial_config import TriaxialConfig
     from rockfill.experiments.triaxial_study import QUICK as TRIAXIAL_QUICK
-    from rockfill.lab.crushing import crushing_records_table
     from rockfill.report import lab_reports as L
-    from rockfill.report.output import write_csv
 
     _check_particles(particles)
     sim = out / "simulated"
@@ -97,9 +95,7 @@ def run_simulation_examples(out: Path, *, particles: int = 20, workers: int | No
         study = run_study("weibull", quick=True, realisations=particles, out_dir=sim / "crushing_runs",
                           scheduler="serial" if workers == 1 else None, n_workers=workers, progress=False)
         runs = study.runs[valid_tests(study.runs)]
-        table = crushing_records_table(weibull_records(runs, study.curves, size_class="simulated"))
-        path = write_csv(sim / "crushing_records.csv", table, float_format="%.17g")
-        rep = L.crushing_report(path, out / "crushing_simulated")
+        rep = L.crushing_report(sim / "crushing_runs" / WEIBULL_RECORDS, out / "crushing_simulated")
         return (f"crushing (simulated: {len(runs)} flawed agglomerates of {int(runs['n_balls'].median())} "
                 f"balls, d = {runs['diameter'].iloc[0] * 1e3:g} mm)", rep)
 

@@ -9,6 +9,9 @@ from typing import Annotated
 
 import typer
 
+from rockfill.cli._strength import SIZE_HARDENING_HELP, STRENGTH_FIT_HELP, STRENGTH_FROM_HELP, with_lab_strength
+from rockfill.report.lab_strength import write_lab_strength
+
 app = typer.Typer(help="Virtual oedometer test with particle breakage (SPEC C5).", no_args_is_help=True)
 
 
@@ -50,13 +53,16 @@ def run(config: Annotated[Path, typer.Argument(help="TOML config (sections sampl
         lab: Annotated[Path | None, typer.Option(
             help="measured NCLs (the table `rockfill lab compression` reads) to set beside the run "
                  "through the same fits")] = None,
+        strength_from: Annotated[Path | None, typer.Option(help=STRENGTH_FROM_HELP)] = None,
+        strength_fit: Annotated[str, typer.Option(help=STRENGTH_FIT_HELP)] = "lsq",
+        size_hardening: Annotated[str, typer.Option(help=SIZE_HARDENING_HELP)] = "weibull",
         ) -> int:
     """Run one oedometer test: its tables (CSV, JSON), VTK frames, and the lab's analysis, figures and page of it.
 
     Tables: curve, gradation, cn, particle_stress, events, diameters, compression_record (CSV) and
     summary.json; analysis.csv (yield, post-yield slope, fractal D), the fig_* figures and oedometer.html.
     """
-    from rockfill.config import load_config, parse_overrides, with_overrides
+    from rockfill.config import load_config, with_overrides
     from rockfill.errors import InputError
     from rockfill.experiments.oedometer import OedometerConfig, OedometerTest
     from rockfill.experiments.oedometer_studies import QUICK
@@ -67,13 +73,14 @@ def run(config: Annotated[Path, typer.Argument(help="TOML config (sections sampl
     cfg = load_config(OedometerConfig, config)
     if quick:
         cfg = with_overrides(cfg, QUICK)
-    if set_:
-        cfg = with_overrides(cfg, parse_overrides(set_))
+    cfg, law = with_lab_strength(cfg, set_, strength_from, fit=strength_fit, hardening=size_hardening)
     if out is not None:
         cfg = with_overrides(cfg, {"output.directory": str(out)})
     if vtk_every is not None:
         cfg = with_overrides(cfg, {"output.vtk_every": vtk_every})
     d = Path(cfg.output.directory)
+    if law is not None:
+        write_lab_strength(law, d)
     res = OedometerTest(cfg).run(checkpoint=d / "checkpoint" if cfg.output.checkpoint else None, resume=resume,
                                  progress=_progress(), deposit_cache=deposit_cache)
     from rockfill.experiments.oedometer_report import write_run_report
@@ -114,9 +121,13 @@ def study(which: Annotated[str, typer.Argument(help="sizes | params | criteria (
                    "which they must share), or 'serial'")] = None,
           set_: Annotated[list[str] | None, typer.Option(
               "--set", help="override a field of the base config, section.field=value (repeatable)")] = None,
+          strength_from: Annotated[Path | None, typer.Option(
+              help=STRENGTH_FROM_HELP + "; anchored at the base's d_n")] = None,
+          strength_fit: Annotated[str, typer.Option(help=STRENGTH_FIT_HELP)] = "lsq",
+          size_hardening: Annotated[str, typer.Option(help=SIZE_HARDENING_HELP)] = "weibull",
           ) -> int:
     """Run a study: sizes (Fig. V.16), params (Table V.4), criteria (Figs. V.17–V.21)."""
-    from rockfill.config import load_config, parse_overrides, with_overrides
+    from rockfill.config import load_config
     from rockfill.errors import InputError
     from rockfill.experiments import oedometer_studies as S
     from rockfill.experiments.oedometer import OedometerConfig
@@ -127,8 +138,9 @@ def study(which: Annotated[str, typer.Argument(help="sizes | params | criteria (
         raise InputError("must be at least 1", field="--workers", value=workers)
     records = _lab_records(lab)
     base = load_config(OedometerConfig, config) if config else OedometerConfig()
-    if set_:
-        base = with_overrides(base, parse_overrides(set_))
+    base, law = with_lab_strength(base, set_, strength_from, fit=strength_fit, hardening=size_hardening)
+    if law is not None:
+        write_lab_strength(law, out)
     from rich.console import Console
 
     con = Console(stderr=True)

@@ -22,22 +22,26 @@ from typing import Annotated, Optional
 
 import typer
 
+from rockfill.cli._strength import SIZE_HARDENING_HELP, STRENGTH_FIT_HELP, STRENGTH_FROM_HELP, with_lab_strength
+from rockfill.report.lab_strength import write_lab_strength
 from rockfill.errors import InputError
 
 app = typer.Typer(help="Virtual drained triaxial test with particle breakage (SPEC C7): one test, or a study.",
                   no_args_is_help=True)
 
 
-def _load(path: Path | None, set_, quick: bool):
-    """The config of ``path`` (default: the shipped defaults), ``--quick`` on it, then ``--set`` (which wins)."""
-    from rockfill.config import config_from_command_line, parse_overrides, with_overrides
+def _load(path: Path | None, set_, quick: bool, strength_from: Path | None = None, strength_fit: str = "lsq",
+          size_hardening: str = "weibull"):
+    """The config of ``path`` (default: the shipped defaults), ``--quick`` on it, then ``--set`` (which wins)
+    with the strength law of ``--strength-from``; and that law (or None)."""
+    from rockfill.config import config_from_command_line, with_overrides
     from rockfill.experiments.triaxial_config import TriaxialConfig
     from rockfill.experiments.triaxial_study import QUICK
 
     cfg = config_from_command_line(TriaxialConfig, path, None)
     if quick:
         cfg = with_overrides(cfg, QUICK)
-    return with_overrides(cfg, parse_overrides(set_)) if set_ else cfg
+    return with_lab_strength(cfg, set_, strength_from, fit=strength_fit, hardening=size_hardening)
 
 
 def _numbers(text: str, option: str, scale: float) -> list[float]:
@@ -85,6 +89,9 @@ def run(config: Annotated[Optional[Path], typer.Argument(
             "--set", help="Override a config field, section.field=value (repeatable).")] = None,
         vtk_every: Annotated[Optional[int], typer.Option(help="A VTK frame every N strain increments "
                                                               "(output.vtk_every).")] = None,
+        strength_from: Annotated[Optional[Path], typer.Option(help=STRENGTH_FROM_HELP)] = None,
+        strength_fit: Annotated[str, typer.Option(help=STRENGTH_FIT_HELP)] = "lsq",
+        size_hardening: Annotated[str, typer.Option(help=SIZE_HARDENING_HELP)] = "weibull",
         quiet: bool = False):
     """One test: consolidation to σ_3, shear to the final strain; the lab's indexes of its record."""
     from rich.console import Console
@@ -94,12 +101,14 @@ def run(config: Annotated[Optional[Path], typer.Argument(
 
     if vtk_every is not None and vtk_every < 1:
         raise InputError("must be >= 1", field="--vtk-every", value=vtk_every)
-    cfg = _load(config, set_, quick)
+    cfg, law = _load(config, set_, quick, strength_from, strength_fit, size_hardening)
     if out is not None:
         cfg = with_overrides(cfg, {"output.directory": str(out)})
     if vtk_every is not None:
         cfg = with_overrides(cfg, {"output.vtk_every": vtk_every})
     d = Path(cfg.output.directory)
+    if law is not None:
+        write_lab_strength(law, d)
     res = TriaxialTest(cfg).run(checkpoint=d / "checkpoint" if cfg.output.checkpoint else None, resume=resume,
                                 progress=_progress(quiet), deposit_cache=deposit_cache)
     files = res.write(d)
@@ -131,6 +140,10 @@ def study(out: Annotated[Path, typer.Option("--out", "-o", help="Output folder (
           = None,
           set_: Annotated[Optional[list[str]], typer.Option(
               "--set", help="Override a field of the base config, section.field=value (repeatable).")] = None,
+          strength_from: Annotated[Optional[Path], typer.Option(
+              help=STRENGTH_FROM_HELP + "; anchored at the base's d_n")] = None,
+          strength_fit: Annotated[str, typer.Option(help=STRENGTH_FIT_HELP)] = "lsq",
+          size_hardening: Annotated[str, typer.Option(help=SIZE_HARDENING_HELP)] = "weibull",
           quiet: bool = False):
     """The size effect: tests per d_n and σ_3 through the lab's triaxial analysis and size-effect fits."""
     from rich.console import Console
@@ -146,7 +159,9 @@ def study(out: Annotated[Path, typer.Option("--out", "-o", help="Output folder (
     if not flags:
         raise InputError("nothing to run", field="--no-crushable --no-rigid", allowed="at least one of the two")
     # --quick, then --set on it (as `run`): a --set value is never undone by --quick
-    cfg = _load(config, set_, quick)
+    cfg, law = _load(config, set_, quick, strength_from, strength_fit, size_hardening)
+    if law is not None:
+        write_lab_strength(law, out)
     res = run_triaxial_study(cfg, out_dir=out, sizes=_numbers(sizes, "--sizes", 1e-3),
                              confining=_numbers(confining, "--confining", 1e3),
                              breakage=flags, seeds=range(cfg.sample.seed, cfg.sample.seed + seeds),

@@ -102,6 +102,10 @@ __all__ = ["STUDIES", "StudyDefinition", "StudyResult", "DEFAULT_CONFIG", "QUICK
            "run_crushing_case", "summarise_crushing_result", "tabulate_study", "assess_study", "plot_study", "run_study"]
 
 
+#: the ``weibull`` study's valid tests as a crushing table in the lab's layout (in its output folder)
+WEIBULL_RECORDS = "weibull_crushing_records.csv"
+
+
 def plot_study(name: str, runs: pd.DataFrame, summary: pd.DataFrame, curves: dict) -> dict:
     """Thesis-style figures of a study: ``{figure key: matplotlib Figure}`` (see :mod:`.crushing_figures`)."""
     from rockfill.experiments.crushing_figures import plot_study as _plot
@@ -198,6 +202,11 @@ def run_study(name: str, config=None, *, out_dir, quick: bool = False, ball_diam
     for key, fig in plot_study(name, runs, summary, curves).items():
         figs += save_figure(fig, out / f"{name}_{key}")
     files += figs
+    if name == "weibull":  # the set as the lab's crushing table: `rockfill lab crushing`, `--strength-from` read it
+        from rockfill.lab.crushing import crushing_records_table
+
+        records = weibull_records(runs[valid_tests(runs)], curves, size_class="simulated")
+        files.append(write_csv(out / WEIBULL_RECORDS, crushing_records_table(records), float_format="%.17g"))
     meta = {"study": name, "title": st.title, "thesis_figure": st.figure, "quick": quick,
             "reference_ball_diameter": rows[0]["base"]["agglomerate"]["ball_diameter"],
             "n_simulations": len(rows), "scheduler": scheduler or "local"}

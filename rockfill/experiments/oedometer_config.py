@@ -35,17 +35,21 @@ def _row(d_n: float):
 def table_v2_strength(nominal_diameter: float, breakage: "BreakageConfig") -> WeibullStrength:
     """The strength law of a sample of nominal size ``d_n`` [m] (Eqs. V.12, V.16).
 
-    ``q_0`` at ``d_n`` is ``breakage.q_s`` or else Table V.2's ``q_s`` of that row; Weibull
-    modulus ``breakage.weibull_modulus``.
+    ``q_0`` is ``breakage.q_s`` at ``breakage.strength_diameter`` (unset: at ``d_n``), or else
+    Table V.2's ``q_s`` of the row of ``d_n``; Weibull modulus ``breakage.weibull_modulus``;
+    size hardening ``q_0 ∝ d^b`` with ``b = breakage.size_exponent`` (unset: ``−3/m``, Eq. V.12).
     """
+    d_ref = nominal_diameter
     if breakage.q_s is not None:
         q0 = breakage.q_s
+        if breakage.strength_diameter is not None:
+            d_ref = breakage.strength_diameter
     else:
         row = _row(nominal_diameter)
         if row is None:
             raise InputError("no Table V.2 row: set breakage.q_s", field="breakage.q_s", value=nominal_diameter)
         q0 = row.q_s
-    return WeibullStrength(q0, nominal_diameter, breakage.weibull_modulus)
+    return WeibullStrength(q0, d_ref, breakage.weibull_modulus, breakage.size_exponent)
 
 
 def reference_expansion_time(d_min: float, breakage: "BreakageConfig", material: "MaterialConfig") -> float:
@@ -152,6 +156,11 @@ class LoadingConfig(ConfigModel):
 class BreakageConfig(ConfigModel):
     """Breakage (Ch. V §3). ``q_s`` [Pa] defaults to Table V.2 (``(6/π)σ_f``).
 
+    The strength law: ``q_0(d) = q_s (d/d_s)^b`` (Eqs. V.12, IV.5) with ``d_s =
+    strength_diameter`` (unset: the sample's ``d_n``; needs ``q_s``) and ``b = size_exponent``
+    (unset: ``−3/m``, ``m = weibull_modulus``). ``rockfill … --strength-from FILE`` sets the
+    four from measured crushing tests (:mod:`rockfill.breakage.lab_strength`).
+
     ``density_scaling``: the inertial mass of a sphere whose own P-wave step
     (``dt_safety·R·sqrt(ρ/E)``) is below ``target_dt`` is raised until it reaches it
     (:func:`rockfill.dem.resize.density_scaled_masses`, YADE's ``densityScaling``), so the
@@ -179,6 +188,8 @@ class BreakageConfig(ConfigModel):
     m_t: float | None = Field(0.3, ge=0)
     phi_rock: float | None = Field(None, gt=0, lt=math.pi / 2)
     weibull_modulus: float = Field(WEIBULL_MODULUS, gt=0)
+    strength_diameter: float | None = Field(None, gt=0)
+    size_exponent: float | None = Field(None, le=0)
     d_limit_factor: float = Field(0.015, gt=0, lt=1)
     expansion_steps: int = Field(100, ge=1)
     initial_fraction: float = Field(0.5, gt=0, le=2 ** (-1 / 3))
@@ -200,6 +211,8 @@ class BreakageConfig(ConfigModel):
             raise ValueError(f"unknown criterion {self.criterion!r}; allowed: {', '.join(sorted(CRITERIA))}")
         if self.m_t is None and self.phi_rock is None:
             raise ValueError("give m_t or phi_rock")
+        if self.strength_diameter is not None and self.q_s is None:
+            raise ValueError("strength_diameter is the size at which q_s is given: set q_s too")
         return self
 
     def resolved_m_t(self) -> float:

@@ -45,8 +45,26 @@ def characteristic_stress(config) -> float:
     (``breakage.q_s``, or Table V.2's row), so a run of the parametric study with
     ``q_s = 5 MPa`` is normalised by its own σ_0, as the thesis normalises each size.
     """
+    return math.pi / 6.0 * strength_at_nominal_size(config)
+
+
+def strength_at_nominal_size(config) -> float:
+    """``q_0`` of a run's strength law at its nominal size ``d_n`` [Pa] (``breakage.q_s`` where the
+    law is anchored there, as it is unless ``breakage.strength_diameter`` is set)."""
     law = config.strength_law()
-    return math.pi / 6.0 * law.q0_ref
+    d_n = config.sample.nominal_diameter
+    return float(law.q0_ref) if law.d_ref == d_n else float(law.characteristic(d_n))
+
+
+def predicted_slope(config) -> float:
+    """The post-yield slope 1/(2b) that a run's strength law predicts (Eq. V.17): ``m/6`` with
+    Eq. V.12's ``b = 3/m``, or ``−1/(2 b)`` with a measured ``breakage.size_exponent`` b."""
+    from rockfill.lab.compression import post_yield_slope_prediction
+
+    b = config.breakage
+    if b.size_exponent is None:
+        return post_yield_slope_prediction(b.weibull_modulus)
+    return post_yield_slope_prediction(exponent=b.size_exponent)
 
 
 def mass_in_initial_sizes(diameters, d_min: float) -> float:
@@ -97,8 +115,6 @@ def run_summary(results: dict) -> pd.DataFrame:
         smallest initial size), ``cn_mean`` (at the last level, by number) and ``wall_time`` [s].
         The yield of a run without breakage is the bend of its NCL, not crushing.
     """
-    from rockfill.lab.compression import post_yield_slope_prediction
-
     rows = []
     for name, r in results.items():
         cfg = r.config
@@ -109,10 +125,10 @@ def run_summary(results: dict) -> pd.DataFrame:
         last = r.cn[r.cn["level"] == r.cn["level"].max()]
         lead = dict(run=name, nominal_diameter=cfg.sample.nominal_diameter,
                     breakage=cfg.breakage.criterion if cfg.breakage.enabled else "none",
-                    q_s=cfg.strength_law().q0_ref, sigma_0=s0, particles_initial=int(c["n_particles"].iloc[0]))
+                    q_s=strength_at_nominal_size(cfg), sigma_0=s0, particles_initial=int(c["n_particles"].iloc[0]))
         row = lead | {k: v for k, v in tab.iloc[0].items() if k != "run"}
         row.update(broken=int(c["broken_total"].iloc[-1]),
-                   slope_predicted=post_yield_slope_prediction(cfg.breakage.weibull_modulus),
+                   slope_predicted=predicted_slope(cfg),
                    mass_initial_sizes=mass_in_initial_sizes(r.diameters, d_min),
                    cn_mean=float((last["cn"] * last["fraction_number"]).sum()),
                    wall_time=float(c["wall_time"].sum()))
@@ -331,11 +347,9 @@ def plot_compression(result, axes=None):
     """σ_v–ε_v and log e–log σ_v with the yield point and the post-yield line (Fig. V.12).
 
     The yield and the line are those of :func:`ncl_fits`, the line drawn over the load steps
-    it was fitted to; its slope is set against 1/(2b) = m/6 of the run's Weibull modulus.
+    it was fitted to; its slope is set against 1/(2b) of the run's strength law (:func:`predicted_slope`).
     """
     import matplotlib.pyplot as plt
-
-    from rockfill.lab.compression import post_yield_slope_prediction
 
     if axes is None:
         _, axes = plt.subplots(1, 2, figsize=(11, 4.2))
@@ -349,7 +363,7 @@ def plot_compression(result, axes=None):
         a2.plot(y.stress / 1e6, y.void_ratio, "s", ms=7, mfc="none", label=f"yield {y.stress / 1e6:.3g} MPa")
     if line is not None:
         xx = np.geomspace(*line.stress_range, 20)
-        pred = post_yield_slope_prediction(result.config.breakage.weibull_modulus)
+        pred = predicted_slope(result.config)
         a2.loglog(xx / 1e6, line.yield_void_ratio * (xx / line.yield_stress) ** -line.slope, "--", lw=2,
                   label=f"slope {line.slope:.2f} (1/(2b) = {pred:.2f})")
     a2.set(xlabel=r"$\sigma_v$ [MPa]", ylabel="e [-]", title="(b) void ratio, log–log")
@@ -531,6 +545,7 @@ def write_run_report(result, directory, *, name: str = "oedometer", lab=None) ->
     import matplotlib.pyplot as plt
 
     from rockfill.report.html import Section, write_html_report
+    from rockfill.report.lab_strength import lab_strength_section
     from rockfill.report.output import save_figure, write_csv
 
     out = Path(directory)
@@ -562,6 +577,9 @@ def write_run_report(result, directory, *, name: str = "oedometer", lab=None) ->
         section, lab_files = _lab_section({result.config.name: result}, lab, out, "vs_lab")
         sections.append(section)
         files += lab_files
+    strength = lab_strength_section(out)
+    if strength is not None:
+        sections.append(strength)
     note = ("rockfill oedometer run; the NCL and gradation go through rockfill.lab as a measured test's would "
             "(yield at the maximum curvature of e against log σ_v, N_cum over the right-hand part).")
     files.append(write_html_report(out / f"{name}.html", f"Virtual oedometer test: {result.config.name}", sections,
@@ -659,6 +677,7 @@ def write_study_report(results: dict, out, *, title: str = "Virtual oedometer st
     import matplotlib.pyplot as plt
 
     from rockfill.report.html import Section, write_html_report
+    from rockfill.report.lab_strength import lab_strength_section
     from rockfill.report.output import save_figure, write_csv
 
     out = Path(out)
@@ -678,6 +697,9 @@ def write_study_report(results: dict, out, *, title: str = "Virtual oedometer st
         section, lab_files = _lab_section(results, lab, out, "study_vs_lab")
         sections.append(section)
         files += lab_files
+    strength = lab_strength_section(out)
+    if strength is not None:
+        sections.append(strength)
     files.append(write_html_report(out / "oedometer_study.html", title, sections,
                                    note="Each run's own figures and page are in its folder (<run>/oedometer.html)."))
     return files

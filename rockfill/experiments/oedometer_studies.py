@@ -38,11 +38,13 @@ QUICK = {"sample.n_balls": 80, "loading.final_stress": 4e6, "loading.increment":
          "loading.deposit_gravity": 1000.0, "loading.max_wall_speed": 0.05, "breakage.density_scaling": True,
          "breakage.quiet_time": 2e-4}
 
-#: Table V.4 (cases 2–4, 5–8, 9–12; the thesis prints only the ranges 5–30 MPa, 0.5–6, 0–1.5)
+#: Table V.4 (cases 2–4, 5–8, 9–12; the thesis prints only the ranges 5–30 MPa, 0.5–6, 0–1.5);
+#: its q_s is the strength at d_n, also where a base law is anchored elsewhere (``--strength-from``)
 TABLE_V4 = {
     "case01_reference": {},
-    "case02_qs5": {"breakage.q_s": 5.0e6}, "case03_qs10": {"breakage.q_s": 10.0e6},
-    "case04_qs30": {"breakage.q_s": 30.0e6},
+    "case02_qs5": {"breakage.q_s": 5.0e6, "breakage.strength_diameter": None},
+    "case03_qs10": {"breakage.q_s": 10.0e6, "breakage.strength_diameter": None},
+    "case04_qs30": {"breakage.q_s": 30.0e6, "breakage.strength_diameter": None},
     "case05_Ms0.5": {"breakage.m_s": 0.5}, "case06_Ms1.5": {"breakage.m_s": 1.5},
     "case07_Ms4.5": {"breakage.m_s": 4.5}, "case08_Ms6": {"breakage.m_s": 6.0},
     "case09_Mt0": {"breakage.m_t": 0.0}, "case10_Mt0.6": {"breakage.m_t": 0.6},

@@ -200,6 +200,7 @@ class TriaxialResult:
     def _write_page(self, d: Path, figures) -> Path:
         """``triaxial.html``: the lab's indexes of this test in words, its summary table and figure."""
         from rockfill.report.html import Section, summary_table, write_html_report
+        from rockfill.report.lab_strength import lab_strength_section
 
         s = self.summary()
         text = (f"d_n = {s['nominal_diameter'] * 1e3:g} mm, σ_3 = {s['confining_stress'] / 1e3:g} kPa, breakage: "
@@ -208,8 +209,10 @@ class TriaxialResult:
                 f"{100 * s['failure_axial_strain']:.3g} %: q_f = {s['failure_deviator'] / 1e3:.4g} kPa, "
                 f"φ_f = {s['friction_angle_deg']:.3g}°, M_f = {s['failure_stress_ratio']:.3g}; "
                 f"E_1 = {s['secant_modulus'] / 1e6:.4g} MPa; e from {s['e_start']:.3f} to {s['e_end']:.3f}.")
-        return write_html_report(d / "triaxial.html", f"Virtual triaxial test: {self.config.name}", [
-            Section("Result", text, tables=[("summary (SI units)", summary_table(s))], figures=list(figures))],
+        sections = [Section("Result", text, tables=[("summary (SI units)", summary_table(s))], figures=list(figures))]
+        strength = lab_strength_section(d)
+        return write_html_report(d / "triaxial.html", f"Virtual triaxial test: {self.config.name}",
+            sections + ([strength] if strength is not None else []),
             note="rockfill triaxial run; the curve goes through rockfill.lab's triaxial analysis as a measured "
                  "test's would (ASTM D7181 failure: the peak, or 15 % axial strain).")
 

@@ -240,6 +240,7 @@ def run_triaxial_study(config: TriaxialConfig | None = None, *, out_dir, sizes=(
 
     from rockfill.lab.triaxial import plot_triaxial_curves, tabulate_triaxial_indexes
     from rockfill.report.html import Section, write_html_report
+    from rockfill.report.lab_strength import lab_strength_section
     from rockfill.report.output import save_figure, write_csv
     from rockfill.sweep.ensemble import run_ensemble
 
@@ -339,7 +340,9 @@ def run_triaxial_study(config: TriaxialConfig | None = None, *, out_dir, sizes=(
         tables.append(("breakage effect: crushable against rigid on the same deposit, over the seeds", effect))
     if not trends.empty:
         tables.append(("size-effect lines (the lab's fits, through every realisation)", trends))
-    files.append(write_html_report(out / "triaxial_study.html", "Virtual triaxial tests with particle breakage", [
-        Section("Summary", text, tables=tables, figures=[p for p in figs if Path(p).suffix == ".svg"])],
-        note="rockfill triaxial study"))
+    sections = [Section("Summary", text, tables=tables, figures=[p for p in figs if Path(p).suffix == ".svg"])]
+    strength = lab_strength_section(out)
+    files.append(write_html_report(out / "triaxial_study.html", "Virtual triaxial tests with particle breakage",
+                                   sections + ([strength] if strength is not None else []),
+                                   note="rockfill triaxial study"))
     return TriaxialStudyResult(runs, table, trends, results, tuple(Path(f) for f in files), means, effect, pairs)

@@ -295,13 +295,16 @@ def yield_stress(record: CompressionRecord, **kwargs) -> float:
 # --------------------------------------------------------------------------------------------
 # post-yield slope
 
-def post_yield_slope_prediction(m: float) -> float:
+def post_yield_slope_prediction(m: float | None = None, *, exponent: float | None = None) -> float:
     """Post-yield slope 1/(2b) of the NCL predicted from the Weibull modulus, b = 3/m.
 
     Parameters
     ----------
     m : float
         Weibull modulus of particle strength [-], > 0.
+    exponent : float, optional
+        Instead of ``m``: a measured size-effect exponent of ``σ_0 ∝ d^exponent`` (Eq. IV.5),
+        < 0; then ``b = −exponent``.
 
     Returns
     -------
@@ -317,7 +320,18 @@ def post_yield_slope_prediction(m: float) -> float:
     --------
     >>> round(post_yield_slope_prediction(3.24), 2)
     0.54
+    >>> round(post_yield_slope_prediction(exponent=-0.5), 2)
+    1.0
     """
+    if (m is None) == (exponent is None):
+        raise InputError("give the Weibull modulus m or the size-effect exponent, not both", field="m",
+                         value=f"m={m}, exponent={exponent}", allowed="one of the two")
+    if exponent is not None:
+        x = float(exponent)
+        if not (np.isfinite(x) and x < 0):
+            raise InputError("size-effect exponent must be negative (smaller particles stronger)",
+                             field="exponent", value=exponent, allowed="< 0")
+        return 1.0 / (2.0 * -x)
     m = float(m)
     if not (np.isfinite(m) and m > 0):
         raise InputError("Weibull modulus must be positive", field="m", value=m, allowed="> 0")

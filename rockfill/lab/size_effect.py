@@ -156,12 +156,12 @@ class SizeHardeningFit:
                           label=f"{name} = {slope:.2f}")
         ax.set_xlabel("particle size d [mm]")
         ax.set_ylabel(f"characteristic strength σ0 [{unit}]")
-        _plain_log_ticks(ax)
+        plain_log_ticks(ax)
         ax.legend()
         return ax
 
 
-def _plain_log_ticks(ax):
+def plain_log_ticks(ax):
     """Plain-number ticks on log axes that span less than a decade or two (the usual case
     for three size classes), where matplotlib would label only powers of ten."""
     from matplotlib.ticker import FixedLocator, MaxNLocator, NullLocator, ScalarFormatter
