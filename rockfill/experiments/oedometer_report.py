@@ -58,12 +58,15 @@ def strength_at_nominal_size(config) -> float:
 
 def predicted_slope(config) -> float:
     """The post-yield slope 1/(2b) that a run's strength law predicts (Eq. V.17): ``m/6`` with
-    Eq. V.12's ``b = 3/m``, or ``−1/(2 b)`` with a measured ``breakage.size_exponent`` b."""
+    Eq. V.12's ``b = 3/m``, or ``−1/(2 b)`` with a measured ``breakage.size_exponent`` b (NaN for
+    b = 0: without size hardening Eq. V.17 predicts no slope)."""
     from rockfill.lab.compression import post_yield_slope_prediction
 
     b = config.breakage
     if b.size_exponent is None:
         return post_yield_slope_prediction(b.weibull_modulus)
+    if b.size_exponent == 0:
+        return float("nan")
     return post_yield_slope_prediction(exponent=b.size_exponent)
 
 

@@ -143,6 +143,7 @@ def test_a_config_takes_the_law_and_every_size_of_a_study_follows_it(table):
     assert case.strength_law().d_ref == 2.5e-3 and strength_at_nominal_size(case) == 5e6
     lab = with_overrides(cfg, strength_from_crushing_tests(table, 10e-3, hardening="lab").overrides())
     assert predicted_slope(lab) == pytest.approx(1 / (2 * -B), rel=1e-9)
+    assert math.isnan(predicted_slope(with_overrides(lab, {"breakage.size_exponent": 0.0})))  # no size effect
     tri = with_overrides(TriaxialConfig(), s.overrides())
     assert tri.strength_law() == s.law
 
