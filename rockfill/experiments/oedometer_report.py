@@ -248,8 +248,59 @@ def _twin_colours(names):
     return colour
 
 
+#: where oedometer NCLs of weak grains bend most, σ_v/σ_0 ≈ 0.1–0.3 (McDowell & Humphreys 2002), and
+#: where the thesis's five criteria yield, 0.2 (Fig. V.17b)
+YIELD_RATIO_BAND = (0.1, 0.3)
+THESIS_YIELD_RATIO = 0.2
+
+
+def plot_normalised_ncl(results: dict, axes=None):
+    """Fig. V.17: (a) log e – log σ_v with Eq. V.17's line, (b) e against σ_v/σ_0 with each run's yield.
+
+    σ_0 is each run's own (:func:`characteristic_stress`), as the thesis normalises "the
+    vertical stress σ_V/σ_0" (Ch. V §5.1; the caption's "normalized average particle stress").
+    (a) draws the slope 1/(2b) of Eq. V.17 (:func:`predicted_slope`) dashed through the yield
+    point of the first run with breakage that has one; (b) the yield of every run (open
+    squares, :func:`ncl_fits`), the thesis's 0.2 dashed and McDowell & Humphreys' 0.1–0.3 band.
+    Returns the two Axes.
+    """
+    import matplotlib.pyplot as plt
+
+    if axes is None:
+        _, axes = plt.subplots(1, 2, figsize=(11, 4.2))
+    a, b = axes
+    colour = _twin_colours(results)
+    b.axvspan(*YIELD_RATIO_BAND, color="0.92", label="0.1–0.3 (McDowell & Humphreys 2002)")
+    b.axvline(THESIS_YIELD_RATIO, color="k", ls="--", lw=1, label="0.2 (Fig. V.17b)")
+    line_drawn = False
+    for name, r in results.items():
+        style = dict(color=colour(name), ls="-" if r.config.breakage.enabled else "--")
+        c = r.curve
+        s0 = characteristic_stress(r.config)
+        a.loglog(c["sigma_v"] / 1e6, c["e"], label=name, **style)
+        b.semilogx(c["sigma_v"] / s0, c["e"], label=name, **style)
+        y, _ = ncl_fits(r.record)
+        if y is None:
+            continue
+        b.plot(y.stress / s0, y.void_ratio, "s", ms=7, mfc="none", color=style["color"])
+        if r.config.breakage.enabled and not line_drawn:
+            k = predicted_slope(r.config)
+            if np.isfinite(k):
+                xx = np.geomspace(y.stress, float(c["sigma_v"].max()), 20)
+                a.loglog(xx / 1e6, y.void_ratio * (xx / y.stress) ** -k, "k--", lw=1,
+                         label=f"Eq. V.17: slope 1/(2b) = {k:.2f}")
+                line_drawn = True
+    a.set(xlabel=r"$\sigma_v$ [MPa]", ylabel="e [-]", title="(a) NCL, log–log")
+    b.set(xlabel=r"$\sigma_v/\sigma_0$ [-]", ylabel="e [-]", title=r"(b) e against $\sigma_v/\sigma_0$, yield □")
+    _plain_minor_ticks(a.yaxis)
+    a.legend(fontsize=7)
+    b.legend(fontsize=7)
+    return axes
+
+
 def plot_study(results: dict, out: Path) -> list[Path]:
-    """σ_v–ε_v, NCL (log–log), final gradation by mass and N_cum–d (Figs. V.9, V.13, V.16, V.18).
+    """σ_v–ε_v, NCL (log–log), final gradation by mass and N_cum–d (Figs. V.9, V.13, V.16, V.18),
+    and the NCLs against σ_v/σ_0 (Fig. V.17, :func:`plot_normalised_ncl`: ``study_ncl_normalised``).
 
     A run without breakage is dashed, in the colour of the run of the same name with it
     (``dn5mm_nobreak`` beside ``dn5mm``), as Fig. V.16 pairs them.
@@ -282,7 +333,11 @@ def plot_study(results: dict, out: Path) -> list[Path]:
     ax[0, 1].xaxis.set_minor_formatter(NullFormatter())
     ax[0, 1].legend(fontsize=7)
     fig.tight_layout()
-    return save_figure(fig, out / "study")
+    files = save_figure(fig, out / "study")
+    fig, ax = plt.subplots(1, 2, figsize=(11, 4.2))
+    plot_normalised_ncl(results, ax)
+    fig.tight_layout()
+    return files + save_figure(fig, out / "study_ncl_normalised")
 
 
 #: the groups of Table V.4 and their figures: (name part, parameter, figure, σ_v [Pa] of the gradation)

@@ -276,12 +276,19 @@ def test_stops_once_the_particle_count_is_reached(straight, deposit):
 
 
 def test_study_figure_and_pages_of_finished_runs(straight, tmp_path):
-    from rockfill.experiments.oedometer_report import (plot_parameter_groups, plot_study, run_summary,
+    from rockfill.experiments.oedometer_report import (characteristic_stress, plot_normalised_ncl,
+                                                       plot_parameter_groups, plot_study, run_summary,
                                                        write_run_report, write_study_report)
 
     res, _ = straight
     files = plot_study({"a": res, "b": res}, tmp_path)
     assert {p.suffix for p in files} == {".png", ".svg"} and all(p.stat().st_size > 10_000 for p in files)
+    assert {p.stem for p in files} == {"study", "study_ncl_normalised"}
+    # Fig. V.17b: e against σ_v/σ_0 of the run's own strength law, the thesis's 0.2 marked
+    _, b = plot_normalised_ncl({"a": res})
+    (line,) = [ln for ln in b.get_lines() if ln.get_label() == "a"]
+    assert np.allclose(line.get_xdata(), res.curve["sigma_v"] / characteristic_stress(res.config), rtol=1e-12)
+    assert any(np.allclose(ln.get_xdata(), 0.2) for ln in b.get_lines() if ln.get_label().startswith("0.2"))
     run_files = write_run_report(res, tmp_path / "a")
     names = {p.name for p in run_files}
     assert {"analysis.csv", "oedometer.html", "fig_compression.svg", "fig_gradation.svg", "fig_cn.svg",
