@@ -10,7 +10,6 @@ from typing import Annotated
 import typer
 
 from rockfill.cli._strength import SIZE_HARDENING_HELP, STRENGTH_FIT_HELP, STRENGTH_FROM_HELP, with_lab_strength
-from rockfill.report.lab_strength import write_lab_strength
 
 app = typer.Typer(help="Virtual oedometer test with particle breakage (SPEC C5).", no_args_is_help=True)
 
@@ -80,6 +79,8 @@ def run(config: Annotated[Path, typer.Argument(help="TOML config (sections sampl
         cfg = with_overrides(cfg, {"output.vtk_every": vtk_every})
     d = Path(cfg.output.directory)
     if law is not None:
+        from rockfill.report.lab_strength import write_lab_strength
+
         write_lab_strength(law, d)
     res = OedometerTest(cfg).run(checkpoint=d / "checkpoint" if cfg.output.checkpoint else None, resume=resume,
                                  progress=_progress(), deposit_cache=deposit_cache)
@@ -140,6 +141,8 @@ def study(which: Annotated[str, typer.Argument(help="sizes | params | criteria (
     base = load_config(OedometerConfig, config) if config else OedometerConfig()
     base, law = with_lab_strength(base, set_, strength_from, fit=strength_fit, hardening=size_hardening)
     if law is not None:
+        from rockfill.report.lab_strength import write_lab_strength
+
         write_lab_strength(law, out)
     from rich.console import Console
 

@@ -23,7 +23,6 @@ from typing import Annotated, Optional
 import typer
 
 from rockfill.cli._strength import SIZE_HARDENING_HELP, STRENGTH_FIT_HELP, STRENGTH_FROM_HELP, with_lab_strength
-from rockfill.report.lab_strength import write_lab_strength
 from rockfill.errors import InputError
 
 app = typer.Typer(help="Virtual drained triaxial test with particle breakage (SPEC C7): one test, or a study.",
@@ -108,6 +107,8 @@ def run(config: Annotated[Optional[Path], typer.Argument(
         cfg = with_overrides(cfg, {"output.vtk_every": vtk_every})
     d = Path(cfg.output.directory)
     if law is not None:
+        from rockfill.report.lab_strength import write_lab_strength
+
         write_lab_strength(law, d)
     res = TriaxialTest(cfg).run(checkpoint=d / "checkpoint" if cfg.output.checkpoint else None, resume=resume,
                                 progress=_progress(quiet), deposit_cache=deposit_cache)
@@ -161,6 +162,8 @@ def study(out: Annotated[Path, typer.Option("--out", "-o", help="Output folder (
     # --quick, then --set on it (as `run`): a --set value is never undone by --quick
     cfg, law = _load(config, set_, quick, strength_from, strength_fit, size_hardening)
     if law is not None:
+        from rockfill.report.lab_strength import write_lab_strength
+
         write_lab_strength(law, out)
     res = run_triaxial_study(cfg, out_dir=out, sizes=_numbers(sizes, "--sizes", 1e-3),
                              confining=_numbers(confining, "--confining", 1e3),
