@@ -49,11 +49,10 @@ def characteristic_stress(config) -> float:
 
 
 def strength_at_nominal_size(config) -> float:
-    """``q_0`` of a run's strength law at its nominal size ``d_n`` [Pa] (``breakage.q_s`` where the
-    law is anchored there, as it is unless ``breakage.strength_diameter`` is set)."""
-    law = config.strength_law()
-    d_n = config.sample.nominal_diameter
-    return float(law.q0_ref) if law.d_ref == d_n else float(law.characteristic(d_n))
+    """``q_0`` of a run's strength law at its nominal size ``d_n`` [Pa]: ``breakage.q_s`` itself (to
+    the bit: (d_n/d_n)^b is 1) where the law is anchored at d_n, as it is unless
+    ``breakage.strength_diameter`` is set elsewhere."""
+    return float(config.strength_law().characteristic(config.sample.nominal_diameter))
 
 
 def predicted_slope(config) -> float:
