@@ -47,6 +47,7 @@ def test_a_quick_run_writes_its_tables_and_vtk_frames_and_the_lab_analyses_its_r
     assert row["particles"] == len(pd.read_csv(out / "diameters.csv"))
     page = (out / "oedometer.html").read_text()
     assert "fig_compression.svg" in page and (out / "fig_gradation.png").stat().st_size > 10_000
+    assert "q_0 = 15.37 MPa at d_n (Table V.2), Weibull m = 3.24, q_0 ∝ d^-0.926" in page
     # `rockfill oedometer report` writes the same analysis again from the tables alone
     first = pd.read_csv(out / "analysis.csv")
     (out / "analysis.csv").unlink()
@@ -162,6 +163,7 @@ def test_a_run_takes_its_strength_law_from_crushing_tests(tmp_path, capsys):
     assert row["slope_predicted"] == pytest.approx(1 / (2 * -law.size_fit.b), rel=1e-5)
     page = (out / "oedometer.html").read_text()
     assert "Strength law from crushing tests" in page and "fig_lab_strength.svg" in page
+    assert f"q_0 ∝ d^{law.law.exponent:.3f} (breakage.size_exponent" in page
 
 
 def test_bad_strength_options_are_one_line_before_anything_runs(tmp_path, capsys):

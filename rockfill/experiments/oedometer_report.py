@@ -577,6 +577,17 @@ def _summary_text(row: dict) -> str:
     return " ".join(parts)
 
 
+def strength_law_text(config) -> str:
+    """One sentence on a run's strength law: q_0 at d_n, where it comes from, m and the hardening."""
+    b = config.breakage
+    law = config.strength_law()
+    source = ("Table V.2" if b.q_s is None else "breakage.q_s" if b.strength_diameter is None
+              else f"breakage.q_s at {b.strength_diameter * 1e3:.4g} mm")
+    hardening = "−3/m, Eq. V.12" if b.size_exponent is None else "breakage.size_exponent, Eq. IV.5"
+    return (f"Particle strengths (Eq. V.16): q_0 = {strength_at_nominal_size(config) / 1e6:.4g} MPa at d_n "
+            f"({source}), Weibull m = {law.m:.3g}, q_0 ∝ d^{law.exponent:.3f} ({hardening}).")
+
+
 def _table_for_page(summary: pd.DataFrame) -> pd.DataFrame:
     """The summary in the units of the thesis's text (mm, MPa) for the HTML page."""
     t = summary.copy()
@@ -628,7 +639,8 @@ def write_run_report(result, directory, *, name: str = "oedometer", lab=None) ->
             plot_cn_by_size(result, ax)
             figs += save_figure(fig, out / "fig_cn_size")
     files += figs
-    sections = [Section("Result", _summary_text(row), tables=[("analysis", _table_for_page(summary))],
+    sections = [Section("Result", _summary_text(row) + " " + strength_law_text(result.config),
+                        tables=[("analysis", _table_for_page(summary))],
                         figures=[p for p in figs if p.suffix == ".svg"])]
     if lab:
         section, lab_files = _lab_section({result.config.name: result}, lab, out, "vs_lab")
