@@ -615,7 +615,10 @@ class TriaxialTest:
             rr = cells.slice_radius
             band = min(rr.size, max(1, round(1.0 / c.loading.membrane_cell)))
             rr = np.convolve(rr, np.full(band, 1.0 / band), mode="valid")
-            extra = dict(extra, membrane_balls=int(cells.rows.size), bulge=float(rr.max() / (0.5 * (rr[0] + rr[-1])) - 1.0))
+            # the balls the membrane pushes (one alone in a slice is wrapped all round but pushed nowhere),
+            # as the VTK frames' `membrane` field marks them
+            pushed = int(np.count_nonzero(np.any(cells.force != 0.0, axis=1)))
+            extra = dict(extra, membrane_balls=pushed, bulge=float(rr.max() / (0.5 * (rr[0] + rr[-1])) - 1.0))
         rows["curve"].append(dict(reading=k, eps_target=eps_target, eps_a=(self._h0 - h) / self._h0,
                                   eps_v=(self._v0 - vol) / self._v0, q=st["sigma_1"] - st["sigma_3"],
                                   p=(st["sigma_1"] + 2.0 * st["sigma_3"]) / 3.0, **st, e=self.void_ratio(),
