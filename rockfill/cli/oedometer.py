@@ -1,5 +1,5 @@
 """``rockfill oedometer run CONFIG.toml``, ``rockfill oedometer study sizes|params|criteria``, ``… studies``,
-``… report DIR``."""
+``… report DIR``, ``… calibrate CONFIG --lab NCL.csv``."""
 
 from __future__ import annotations
 
@@ -88,6 +88,59 @@ def run(config: Annotated[Path, typer.Argument(help="TOML config (sections sampl
 
     for p in res.write(d) + write_run_report(res, d, lab=records):
         typer.echo(str(p))
+    return 0
+
+
+@app.command("calibrate")
+def calibrate(config: Annotated[Path, typer.Argument(help="TOML config of the reference run")],
+              lab: Annotated[Path | None, typer.Option(
+                  help="a measured NCL (the table `rockfill lab compression` reads): target = its yield")] = None,
+              test_id: Annotated[str | None, typer.Option(help="with --lab: the test to match, if it holds several")]
+              = None,
+              target_yield: Annotated[float | None, typer.Option(help="target yield stress σ_y [MPa]")] = None,
+              out: Annotated[Path, typer.Option(help="output folder (run again: finished runs are read back)")]
+              = Path("oedometer_calibration"),
+              tolerance: Annotated[float, typer.Option(help="accepted relative error of a check run's σ_y")] = 0.05,
+              max_checks: Annotated[int, typer.Option(help="check runs at most")] = 2,
+              keep_young: Annotated[bool, typer.Option(help="scale q_s only, not the moduli (no similarity)")]
+              = False,
+              quick: Annotated[bool, typer.Option(help="shrink the runs (fewer balls, 4 MPa)")] = False,
+              set_: Annotated[list[str] | None, typer.Option(
+                  "--set", help="override a config field, section.field=value (repeatable)")] = None,
+              ) -> int:
+    """Find q_s (and E with it) that give the run a measured yield stress: one reference run plus check runs."""
+    from rockfill.config import load_config, parse_overrides, with_overrides
+    from rockfill.errors import InputError
+    from rockfill.experiments.oedometer import OedometerConfig
+    from rockfill.experiments.oedometer_calibration import calibrate_yield, target_yield_from_records, write_calibration
+    from rockfill.experiments.oedometer_studies import QUICK
+
+    if (lab is None) == (target_yield is None):
+        raise InputError("give the target: --lab FILE or --target-yield MPa", field="--lab / --target-yield",
+                         allowed="one of the two")
+    if test_id is not None and lab is None:
+        raise InputError("--test-id picks a test of --lab", field="--test-id", value=test_id)
+    records = _lab_records(lab)
+    target = target_yield_from_records(records, test_id)[0] if records else float(target_yield) * 1e6
+    cfg = load_config(OedometerConfig, config)
+    if quick:
+        cfg = with_overrides(cfg, QUICK)
+    if set_:
+        cfg = with_overrides(cfg, parse_overrides(set_))
+    from rich.console import Console
+
+    con = Console(stderr=True)
+    cal = calibrate_yield(cfg, target, out_dir=out, tolerance=tolerance, max_checks=max_checks,
+                          scale_young=not keep_young, progress=_progress(),
+                          log=lambda text: con.print(f"[bold]{text}[/bold]"))
+    chosen = [r for r in records if test_id is None or r.test_id == test_id] if records else None
+    for p in write_calibration(cal, out, lab=chosen):
+        typer.echo(str(p))
+    s = cal.summary()
+    typer.echo(f"target σ_y {cal.target_yield / 1e6:.4g} MPa, reference {cal.reference_yield / 1e6:.4g} MPa; "
+               f"k = {cal.factor:.4g}: σ_y {cal.yield_stress / 1e6:.4g} MPa ({cal.relative_error:+.1%}, "
+               f"{'matched' if cal.matched else 'not matched'}); q_s = {s['q_s'] / 1e6:.4g} MPa at d_n, "
+               f"E = {cal.config.material.young / 1e9:.4g} GPa")
     return 0
 
 
