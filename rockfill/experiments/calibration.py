@@ -176,6 +176,17 @@ class CalibrationResult:
         return ax
 
 
+def check_calibration_inputs(target: float, tolerance: float, max_checks: int, *, field: str, what: str) -> None:
+    """The target (a positive number), the tolerance (in (0, 1)) and ``max_checks`` (an integer ≥ 1)
+    of a calibration by one reference run and check runs; an InputError naming the first bad one."""
+    if not (isinstance(target, (int, float, np.floating)) and math.isfinite(target) and target > 0):
+        raise InputError(f"{what} must be a positive number", field=field, value=target, allowed="> 0")
+    if not (0 < tolerance < 1):
+        raise InputError("tolerance must be in (0, 1)", field="tolerance", value=tolerance)
+    if int(max_checks) != max_checks or max_checks < 1:
+        raise InputError("must be an integer >= 1", field="max_checks", value=max_checks)
+
+
 def _run_test(cfg, progress):
     from rockfill.experiments.single_crushing import SingleParticleCrushingTest
 
@@ -215,14 +226,8 @@ def calibrate_strength(config, target_strength: float, *, tolerance: float = 0.0
     Eq. IV.16: σ_f = t Φ(E/t, c/t, μ, ν, R/L, γ_int). One reference run plus
     ``1..max_checks`` check runs.
     """
-    if not (isinstance(target_strength, (int, float, np.floating)) and math.isfinite(target_strength)
-            and target_strength > 0):
-        raise InputError("target strength must be a positive number [Pa]", field="target_strength",
-                         value=target_strength, allowed="> 0")
-    if not (0 < tolerance < 1):
-        raise InputError("tolerance must be in (0, 1)", field="tolerance", value=tolerance)
-    if int(max_checks) != max_checks or max_checks < 1:
-        raise InputError("must be an integer >= 1", field="max_checks", value=max_checks)
+    check_calibration_inputs(target_strength, tolerance, max_checks, field="target_strength",
+                             what="target strength [Pa]")
     runner = run or (lambda cfg: _run_test(cfg, progress))
     rows, records = [], []
 

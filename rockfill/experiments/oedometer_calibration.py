@@ -151,16 +151,12 @@ def calibrate_yield(config, target_yield: float, *, out_dir, tolerance: float = 
     -------
     YieldCalibration
     """
+    from rockfill.experiments.calibration import check_calibration_inputs
     from rockfill.experiments.oedometer_report import ncl_fits, strength_at_nominal_size, write_run_report
     from rockfill.experiments.oedometer_studies import run_in_folder
 
-    if not (isinstance(target_yield, (int, float, np.floating)) and math.isfinite(target_yield) and target_yield > 0):
-        raise InputError("target yield stress must be a positive number [Pa]", field="target_yield",
-                         value=target_yield, allowed="> 0")
-    if not (0 < tolerance < 1):
-        raise InputError("tolerance must be in (0, 1)", field="tolerance", value=tolerance)
-    if int(max_checks) != max_checks or max_checks < 1:
-        raise InputError("must be an integer >= 1", field="max_checks", value=max_checks)
+    check_calibration_inputs(target_yield, tolerance, max_checks, field="target_yield",
+                             what="target yield stress [Pa]")
     out = Path(out_dir)
     rows, results = [], {}
 
