@@ -12,8 +12,8 @@ factor k multiplies every stress of a quasi-static run by k and leaves its strai
 the yield stress σ_y of the NCL moves to k σ_y (sessions 23–28 found σ_0/E to be what tells
 the thesis's three sizes apart). The deposit under gravity and the 30 kPa pre-compression are
 not scaled, nor the 125 kPa load steps, so the similarity is not exact; a check run measures
-it, and further check runs correct it (``k ← k σ_target/σ_check``), as the crushing test's
-calibration does by Eq. IV.16 (:mod:`.calibration`).
+it, and further check runs correct it (:func:`next_factor`: the secant of the last two runs
+in log–log), as the crushing test's calibration does by Eq. IV.16 (:mod:`.calibration`).
 
 The target is a yield stress [Pa] or a measured NCL (the table ``rockfill lab compression``
 reads), whose yield is found as each run's is: at the bend of e against log σ_v.
@@ -31,8 +31,8 @@ import pandas as pd
 from rockfill.config import with_overrides
 from rockfill.errors import InputError
 
-__all__ = ["YieldCalibration", "calibrate_yield", "scale_strength_and_stiffness", "target_yield_from_records",
-           "write_calibration"]
+__all__ = ["YieldCalibration", "calibrate_yield", "next_factor", "scale_strength_and_stiffness",
+           "target_yield_from_records", "write_calibration"]
 
 
 def scale_strength_and_stiffness(config, factor: float, *, scale_young: bool = True):
@@ -125,6 +125,23 @@ class YieldCalibration:
                                "material.young": c.material.young, "material.wall_young": c.material.wall_young})
 
 
+def next_factor(factors, yields, target: float) -> float:
+    """The next k: ``target/σ_ref`` after the reference run (σ_y ∝ k), then the secant of the last two
+    runs in log–log, ``σ_y ∝ k^p`` (p measured, kept in [0.25, 4]).
+
+    The similarity of the module notes gives p = 1; the unscaled deposit, pre-compression and load
+    steps make the yield move faster than k on the thesis's 2.5 mm sample (p ≈ 1.5), and a
+    fixed-point step ``k ← k σ_target/σ`` then overshoots back and forth.
+    """
+    k, s = float(factors[-1]), float(yields[-1])
+    p = 1.0
+    if len(factors) >= 2 and factors[-1] != factors[-2] and yields[-1] > 0 and yields[-2] > 0:
+        q = math.log(yields[-1] / yields[-2]) / math.log(factors[-1] / factors[-2])
+        if math.isfinite(q):
+            p = min(max(q, 0.25), 4.0)
+    return k * (target / s) ** (1.0 / p)
+
+
 def calibrate_yield(config, target_yield: float, *, out_dir, tolerance: float = 0.05, max_checks: int = 2,
                     scale_young: bool = True, progress=None, log=None) -> YieldCalibration:
     """Find the q_s (and moduli) that give an oedometer run the yield stress ``target_yield``.
@@ -179,13 +196,15 @@ def calibrate_yield(config, target_yield: float, *, out_dir, tolerance: float = 
         return sy
 
     sigma_ref = one("reference", config, 1.0)
-    k, cfg, sigma = 1.0, config, sigma_ref
+    ks, sigmas, cfg = [1.0], [sigma_ref], config
     for i in range(int(max_checks)):
-        k *= target_yield / sigma
+        k = next_factor(ks, sigmas, target_yield)
         cfg = scale_strength_and_stiffness(config, k, scale_young=scale_young)
-        sigma = one(f"check{i + 1}", cfg, k)
-        if abs(sigma / target_yield - 1.0) <= tolerance:
+        ks.append(k)
+        sigmas.append(one(f"check{i + 1}", cfg, k))
+        if abs(sigmas[-1] / target_yield - 1.0) <= tolerance:
             break
+    k, sigma = ks[-1], sigmas[-1]
     err = sigma / target_yield - 1.0
     cfg = with_overrides(cfg, {"name": config.name, "output.directory": config.output.directory})
     return YieldCalibration(float(target_yield), float(sigma_ref), float(k), float(sigma), float(err),

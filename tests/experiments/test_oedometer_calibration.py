@@ -9,7 +9,8 @@ import pytest
 
 from rockfill.cli.__main__ import main
 from rockfill.errors import InputError
-from rockfill.experiments.oedometer_calibration import scale_strength_and_stiffness, target_yield_from_records
+from rockfill.experiments.oedometer_calibration import (next_factor, scale_strength_and_stiffness,
+                                                        target_yield_from_records)
 from rockfill.experiments.oedometer_config import OedometerConfig
 from rockfill.records import CompressionRecord
 
@@ -32,6 +33,16 @@ def test_scaling_multiplies_the_strength_at_every_size_and_the_moduli():
     assert s.breakage.strength_diameter == 7.8e-3 and s.breakage.q_s == 15e6 and s.material == lab.material
     with pytest.raises(InputError, match="factor"):
         scale_strength_and_stiffness(base, -1.0)
+
+
+def test_the_next_factor_follows_a_power_law_of_the_yield():
+    assert next_factor([1.0], [2e6], 3e6) == pytest.approx(1.5)  # σ_y ∝ k to begin with
+    # σ_y = 2 MPa · k^1.5: the secant of any two runs lands on the target at once
+    for ks in ([1.0, 1.5], [1.5, 1.2], [0.8, 2.0]):
+        k = next_factor(ks, [2e6 * x**1.5 for x in ks], 3e6)
+        assert 2e6 * k**1.5 == pytest.approx(3e6, rel=1e-12)
+    # a flat or reversed secant is held to p in [0.25, 4]
+    assert next_factor([1.0, 1.5], [2e6, 2e6 * 1.5**10], 3e6) == pytest.approx(1.5 * (3e6 / (2e6 * 1.5**10)) ** 0.25)
 
 
 def _knee(test_id, knee=2e6):
@@ -57,14 +68,17 @@ def test_the_target_is_the_yield_of_the_measured_ncl_and_one_test_is_named():
 def test_calibrate_matches_the_yield_and_a_rerun_reads_the_runs_back(tmp_path, capsys):
     out = tmp_path / "cal"
     args = ["oedometer", "calibrate", str(CONFIG), "--quick", "--set", "loading.increment=0.25e6", "--set",
-            "loading.final_stress=6e6", "--target-yield", "3.0", "--tolerance", "0.08", "--out", str(out)]
+            "loading.final_stress=6e6", "--target-yield", "3.0", "--tolerance", "0.08", "--max-checks", "3",
+            "--out", str(out)]
     assert main(args) == 0
     runs = pd.read_csv(out / "calibration.csv")
     ref = runs.iloc[0]
     assert ref["run"] == "reference" and ref["factor"] == 1.0
-    # each check run scales q_s and the moduli by k ← k·σ_target/σ_last
-    k1 = 3e6 / ref["yield_stress"]
-    assert runs["factor"].iloc[1] == pytest.approx(k1, rel=1e-5)
+    # the first check run scales q_s and the moduli by σ_target/σ_ref, the next by the secant of the last two
+    assert runs["factor"].iloc[1] == pytest.approx(3e6 / ref["yield_stress"], rel=1e-5)
+    if len(runs) > 2:
+        assert runs["factor"].iloc[2] == pytest.approx(
+            next_factor(list(runs["factor"].iloc[:2]), list(runs["yield_stress"].iloc[:2]), 3e6), rel=1e-4)
     for _, r in runs.iterrows():
         assert r["q_s"] == pytest.approx(r["factor"] * ref["q_s"], rel=1e-5)
         assert r["young"] == pytest.approx(r["factor"] * ref["young"], rel=1e-5)
