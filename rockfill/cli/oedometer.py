@@ -104,6 +104,9 @@ def calibrate(config: Annotated[Path, typer.Argument(help="TOML config of the re
               max_checks: Annotated[int, typer.Option(help="check runs at most")] = 2,
               keep_young: Annotated[bool, typer.Option(help="scale q_s only, not the moduli (no similarity)")]
               = False,
+              yield_method: Annotated[str, typer.Option(
+                  help="the yield matched, target and runs alike: bilinear (two lines' intersection), "
+                       "smooth-bilinear (the run analysis's maximum curvature) or spline")] = "bilinear",
               quick: Annotated[bool, typer.Option(help="shrink the runs (fewer balls, 4 MPa)")] = False,
               set_: Annotated[list[str] | None, typer.Option(
                   "--set", help="override a config field, section.field=value (repeatable)")] = None,
@@ -120,8 +123,14 @@ def calibrate(config: Annotated[Path, typer.Argument(help="TOML config of the re
                          allowed="one of the two")
     if test_id is not None and lab is None:
         raise InputError("--test-id picks a test of --lab", field="--test-id", value=test_id)
+    from rockfill.lab.compression import YIELD_METHODS
+
+    if yield_method not in YIELD_METHODS:
+        raise InputError("unknown yield method", field="--yield-method", value=yield_method,
+                         allowed=", ".join(YIELD_METHODS))
     records = _lab_records(lab)
-    target = target_yield_from_records(records, test_id)[0] if records else float(target_yield) * 1e6
+    target = (target_yield_from_records(records, test_id, yield_method)[0] if records
+              else float(target_yield) * 1e6)
     cfg = load_config(OedometerConfig, config)
     if quick:
         cfg = with_overrides(cfg, QUICK)
@@ -131,7 +140,7 @@ def calibrate(config: Annotated[Path, typer.Argument(help="TOML config of the re
 
     con = Console(stderr=True)
     cal = calibrate_yield(cfg, target, out_dir=out, tolerance=tolerance, max_checks=max_checks,
-                          scale_young=not keep_young, progress=_progress(),
+                          scale_young=not keep_young, yield_method=yield_method, progress=_progress(),
                           log=lambda text: con.print(f"[bold]{text}[/bold]"))
     chosen = [r for r in records if test_id is None or r.test_id == test_id] if records else None
     for p in write_calibration(cal, out, lab=chosen):

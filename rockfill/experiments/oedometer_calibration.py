@@ -16,7 +16,8 @@ it, and further check runs correct it (:func:`next_factor`: the secant of the la
 in log–log), as the crushing test's calibration does by Eq. IV.16 (:mod:`.calibration`).
 
 The target is a yield stress [Pa] or a measured NCL (the table ``rockfill lab compression``
-reads), whose yield is found as each run's is: at the bend of e against log σ_v.
+reads), whose yield is found as each run's is: at the bend of e against log σ_v, by default as
+the intersection of two straight lines (:data:`DEFAULT_YIELD_METHOD`).
 """
 
 from __future__ import annotations
@@ -31,7 +32,7 @@ import pandas as pd
 from rockfill.config import with_overrides
 from rockfill.errors import InputError
 
-__all__ = ["YieldCalibration", "calibrate_yield", "next_factor", "scale_strength_and_stiffness",
+__all__ = ["DEFAULT_YIELD_METHOD", "YieldCalibration", "calibrate_yield", "next_factor", "yield_of", "scale_strength_and_stiffness",
            "target_yield_from_records", "write_calibration"]
 
 
@@ -53,14 +54,32 @@ def scale_strength_and_stiffness(config, factor: float, *, scale_young: bool = T
     return with_overrides(config, ov)
 
 
-def target_yield_from_records(records, test_id: str | None = None) -> tuple[float, object]:
+#: the yield the calibration matches by default: the intersection of two straight lines on e against
+#: log σ_v. The maximum curvature of a smooth fit (the run analysis's ``smooth-bilinear``) jumps
+#: between bends of the gradually curving NCLs of the 2.5 mm sample as q_s changes (2.1, 4.9, 7.7 MPa
+#: at k = 1, 1.74, 1.45); the lines' intersection moves with k as the similarity says (2.4, 4.2, 3.9).
+DEFAULT_YIELD_METHOD = "bilinear"
+
+
+def yield_of(record, method: str = DEFAULT_YIELD_METHOD):
+    """σ_y [Pa] of a compression record at the bend of e against log σ_v, or NaN where it has none."""
+    from rockfill.lab.compression import find_yield_point
+
+    try:
+        return float(find_yield_point(record, axes="semilog", method=method).stress)
+    except InputError as exc:
+        if exc.field == "method":
+            raise
+        return math.nan
+
+
+def target_yield_from_records(records, test_id: str | None = None,
+                              method: str = DEFAULT_YIELD_METHOD) -> tuple[float, object]:
     """The yield stress [Pa] of a measured NCL and the record it came from.
 
     ``records``: :class:`~rockfill.records.CompressionRecord` s (one, or pick one by ``test_id``).
-    The yield is the bend of e against log σ_v (:func:`~.oedometer_report.ncl_fits`), as a run's.
+    The yield is the bend of e against log σ_v by ``method`` (:func:`yield_of`), as each run's.
     """
-    from rockfill.experiments.oedometer_report import ncl_fits
-
     recs = list(records)
     if test_id is not None:
         recs = [r for r in recs if r.test_id == test_id]
@@ -71,11 +90,11 @@ def target_yield_from_records(records, test_id: str | None = None) -> tuple[floa
         raise InputError("several tests: name the one to match", field="--test-id",
                          allowed=", ".join(str(r.test_id) for r in recs))
     rec = recs[0]
-    y, _ = ncl_fits(rec)
-    if y is None:
+    y = yield_of(rec, method)
+    if not y > 0:
         raise InputError("the measured NCL has no yield point (too few steps, or no bend of e against log σ_v)",
                          source=str((rec.meta or {}).get("source", rec.test_id)), field="void_ratio")
-    return float(y.stress), rec
+    return y, rec
 
 
 @dataclass(frozen=True)
@@ -112,6 +131,7 @@ class YieldCalibration:
     config: object = field(repr=False)
     runs: pd.DataFrame = field(repr=False)
     results: dict = field(repr=False, default_factory=dict)
+    yield_method: str = DEFAULT_YIELD_METHOD
 
     def summary(self) -> dict:
         """Scalars and the calibrated fields, JSON-ready."""
@@ -120,7 +140,7 @@ class YieldCalibration:
         c = self.config
         return dict(target_yield=self.target_yield, reference_yield=self.reference_yield, factor=self.factor,
                     yield_stress=self.yield_stress, relative_error=self.relative_error, matched=self.matched,
-                    tolerance=self.tolerance, q_s=strength_at_nominal_size(c),
+                    tolerance=self.tolerance, yield_method=self.yield_method, q_s=strength_at_nominal_size(c),
                     overrides={"breakage.q_s": c.breakage.q_s, "breakage.strength_diameter": c.breakage.strength_diameter,
                                "material.young": c.material.young, "material.wall_young": c.material.wall_young})
 
@@ -143,7 +163,8 @@ def next_factor(factors, yields, target: float) -> float:
 
 
 def calibrate_yield(config, target_yield: float, *, out_dir, tolerance: float = 0.05, max_checks: int = 2,
-                    scale_young: bool = True, progress=None, log=None) -> YieldCalibration:
+                    scale_young: bool = True, yield_method: str = DEFAULT_YIELD_METHOD, progress=None,
+                    log=None) -> YieldCalibration:
     """Find the q_s (and moduli) that give an oedometer run the yield stress ``target_yield``.
 
     Parameters
@@ -161,6 +182,9 @@ def calibrate_yield(config, target_yield: float, *, out_dir, tolerance: float = 
         Check runs at most (≥ 1).
     scale_young : bool
         Scale the moduli with q_s (default; see the module notes).
+    yield_method : str
+        How each run's yield is found (:func:`yield_of`, :data:`DEFAULT_YIELD_METHOD`); the
+        target's must be found the same way.
     progress, log : callable, optional
         Passed to each run (progress per load level) and told what each run does.
 
@@ -169,7 +193,7 @@ def calibrate_yield(config, target_yield: float, *, out_dir, tolerance: float = 
     YieldCalibration
     """
     from rockfill.experiments.calibration import check_calibration_inputs
-    from rockfill.experiments.oedometer_report import ncl_fits, strength_at_nominal_size, write_run_report
+    from rockfill.experiments.oedometer_report import strength_at_nominal_size, write_run_report
     from rockfill.experiments.oedometer_studies import run_in_folder
 
     check_calibration_inputs(target_yield, tolerance, max_checks, field="target_yield",
@@ -181,8 +205,7 @@ def calibrate_yield(config, target_yield: float, *, out_dir, tolerance: float = 
         cfg = with_overrides(cfg, {"name": name, "output.directory": str(out / name)})
         res, how = run_in_folder(cfg, out / name, out / "deposit", progress=progress, log=log)
         write_run_report(res, out / name)
-        y, _ = ncl_fits(res.record)
-        sy = float(y.stress) if y is not None else math.nan
+        sy = yield_of(res.record, yield_method)
         c = res.curve
         rows.append(dict(run=name, factor=k, q_s=strength_at_nominal_size(cfg), young=cfg.material.young,
                          wall_young=cfg.material.wall_young, yield_stress=sy, relative_error=sy / target_yield - 1.0,
@@ -208,7 +231,8 @@ def calibrate_yield(config, target_yield: float, *, out_dir, tolerance: float = 
     err = sigma / target_yield - 1.0
     cfg = with_overrides(cfg, {"name": config.name, "output.directory": config.output.directory})
     return YieldCalibration(float(target_yield), float(sigma_ref), float(k), float(sigma), float(err),
-                            bool(abs(err) <= tolerance), float(tolerance), cfg, pd.DataFrame(rows), results)
+                            bool(abs(err) <= tolerance), float(tolerance), cfg, pd.DataFrame(rows), results,
+                            yield_method)
 
 
 def write_calibration(cal: YieldCalibration, out_dir, lab=None) -> list[Path]:
@@ -220,7 +244,7 @@ def write_calibration(cal: YieldCalibration, out_dir, lab=None) -> list[Path]:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from rockfill.experiments.oedometer_report import ncl_fits, plot_against_lab
+    from rockfill.experiments.oedometer_report import plot_against_lab
     from rockfill.report.html import Section, write_html_report
     from rockfill.report.output import save_figure, write_csv, write_json
 
@@ -229,10 +253,11 @@ def write_calibration(cal: YieldCalibration, out_dir, lab=None) -> list[Path]:
              write_json(out / "calibration.json", cal.summary())]
     fig, axes = plt.subplots(1, 2, figsize=(11, 4.2))
     plot_against_lab(cal.results, list(lab or []), axes)
-    for name, r in cal.results.items():
-        y, _ = ncl_fits(r.record)
-        if y is not None:
-            axes[0].plot(y.stress / 1e6, y.void_ratio, "s", ms=7, mfc="none", color="k")
+    for r in cal.results.values():
+        sy = yield_of(r.record, cal.yield_method)
+        if sy > 0:
+            axes[0].plot(sy / 1e6, np.interp(np.log(sy), np.log(r.record.vertical_stress), r.record.void_ratio),
+                         "s", ms=7, mfc="none", color="k")
     for ax in axes:
         ax.axvline(cal.target_yield / 1e6, color="k", ls=":", lw=1)
     axes[0].set_title(f"(a) e against log σ_v: target σ_y {cal.target_yield / 1e6:.3g} MPa (dotted), yields □")
