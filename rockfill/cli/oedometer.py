@@ -100,7 +100,8 @@ def calibrate(config: Annotated[Path, typer.Argument(help="TOML config of the re
               target_yield: Annotated[float | None, typer.Option(help="target yield stress σ_y [MPa]")] = None,
               out: Annotated[Path, typer.Option(help="output folder (run again: finished runs are read back)")]
               = Path("oedometer_calibration"),
-              tolerance: Annotated[float, typer.Option(help="accepted relative error of a check run's σ_y")] = 0.05,
+              tolerance: Annotated[float, typer.Option(
+                  help="accepted relative error of a check run's σ_y (one run's yield scatters by ~10 %)")] = 0.10,
               max_checks: Annotated[int, typer.Option(help="check runs at most")] = 2,
               keep_young: Annotated[bool, typer.Option(help="scale q_s only, not the moduli (no similarity)")]
               = False,

@@ -162,7 +162,7 @@ def next_factor(factors, yields, target: float) -> float:
     return k * (target / s) ** (1.0 / p)
 
 
-def calibrate_yield(config, target_yield: float, *, out_dir, tolerance: float = 0.05, max_checks: int = 2,
+def calibrate_yield(config, target_yield: float, *, out_dir, tolerance: float = 0.10, max_checks: int = 2,
                     scale_young: bool = True, yield_method: str = DEFAULT_YIELD_METHOD, progress=None,
                     log=None) -> YieldCalibration:
     """Find the q_s (and moduli) that give an oedometer run the yield stress ``target_yield``.
@@ -177,7 +177,8 @@ def calibrate_yield(config, target_yield: float, *, out_dir, tolerance: float = 
         Each run in ``out_dir/<run>`` (``reference``, ``check1``, ...), with a shared deposit:
         run again, the finished runs are read back and an interrupted one carried on.
     tolerance : float
-        Accepted relative error of a check run's σ_y [-] (default 5 %).
+        Accepted relative error of a check run's σ_y [-] (default 10 %: one run's yield is known no
+        better; on the 2.5 mm sample k = 1.446 and 1.447 gave 3.89 and 3.37 MPa).
     max_checks : int
         Check runs at most (≥ 1).
     scale_young : bool
