@@ -149,11 +149,16 @@ def test_a_config_takes_the_law_and_every_size_of_a_study_follows_it(table):
 
 
 def test_without_a_law_from_tests_the_strengths_are_table_v2s_bit_for_bit():
+    from rockfill.dem.portable import log1p, power
+
     cfg = OedometerConfig()
-    assert cfg.strength_law() == WeibullStrength.from_table_v2(2.5e-3)
+    law = cfg.strength_law()
+    assert law == WeibullStrength.from_table_v2(2.5e-3) and law.size_exponent is None
+    # Eq. V.12 as it was computed before the size exponent existed: q_0 (d/d_ref)^(−3/m)
     d = np.geomspace(0.05e-3, 3e-3, 7)
-    assert np.array_equal(cfg.strength_law().characteristic(d),
-                          WeibullStrength(cfg.strength_law().q0_ref, 2.5e-3, 3.24, -3 / 3.24).characteristic(d))
+    assert np.array_equal(law.characteristic(d), law.q0_ref * power(d / 2.5e-3, -3.0 / 3.24))
+    assert np.array_equal(law.draw(d, seed=5), law.q0_ref * power(d / 2.5e-3, -3.0 / 3.24)
+                          * power(-log1p(-np.random.default_rng(5).random(d.size)), 1 / 3.24))
 
 
 @pytest.mark.parametrize("over, field", [({"breakage.strength_diameter": 5e-3}, "strength_diameter"),
